@@ -1,0 +1,28 @@
+# Two entry points for a fresh machine with Python 3.11+ and make:
+#   make demo   - set up, then run a controller in the built-in simulator
+#   make test   - set up, then run the whole test suite
+PYTHON ?= python3
+VENV   ?= .venv
+BIN    := $(VENV)/bin
+
+.PHONY: demo test setup bench clean
+
+$(BIN)/scarab: pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install -q --upgrade pip
+	$(BIN)/pip install -q -e '.[dev]'
+	@touch $@
+
+setup: $(BIN)/scarab
+
+demo: setup
+	$(BIN)/scarab run specs/click_counter.yaml --inputs specs/click_counter.events.jsonl
+
+test: setup
+	$(BIN)/python -m pytest
+
+bench: setup
+	$(BIN)/python bench/run_all.py
+
+clean:
+	rm -rf $(VENV) build *.egg-info

@@ -1,0 +1,206 @@
+"""The ``scarab`` command line: check, lint, graph, run, replay, schema, sim."""
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+from typing import List, Optional
+
+import typer
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+                  help="Scarab: robot controllers as declarative, typed, glitch-free dataflow.")
+
+
+def _err(text: str) -> None:
+    typer.echo(text, err=True)
+
+
+def _params(items: list[str] | None) -> dict[str, str]:
+    out = {}
+    for item in items or []:
+        name, eq, value = item.partition("=")
+        if not eq or not name.strip():
+            _err(f"error: --param takes name=value, not {item!r}")
+            raise typer.Exit(2)
+        out[name.strip()] = value.strip()
+    return out
+
+
+def _compile(path: str, params: dict[str, str]):
+    from ..compiler import SpecError, compile_file
+
+    try:
+        return compile_file(path, params)
+    except SpecError as exc:
+        _err(exc.render())
+        raise typer.Exit(1)
+
+
+@app.command()
+def check(specs: List[str] = typer.Argument(..., help="spec files"),
+          param: Optional[List[str]] = typer.Option(None, "--param", "-p", help="override a param: name=value")):
+    """Check specs: exit 0 when all are valid, 1 otherwise."""
+    from ..compiler import SpecError, compile_file
+
+    bad = 0
+    for path in specs:
+        try:
+            compile_file(path, _params(param), lint=False)
+        except SpecError as exc:
+            _err(exc.render())
+            bad += 1
+    if bad:
+        _err(f"{bad} of {len(specs)} spec{'s' if len(specs) != 1 else ''} failed")
+        raise typer.Exit(1)
+    typer.echo(f"ok: {len(specs)} spec{'s' if len(specs) != 1 else ''} checked")
+
+
+@app.command()
+def lint(specs: List[str] = typer.Argument(..., help="spec files"),
+         strict: bool = typer.Option(False, "--strict", help="treat warnings as errors"),
+         param: Optional[List[str]] = typer.Option(None, "--param", "-p")):
+    """Warn about specs that compile but are probably wrong (codes W001...)."""
+    from ..compiler import SpecError, compile_file
+
+    errors = warnings = 0
+    for path in specs:
+        try:
+            plan = compile_file(path, _params(param))
+        except SpecError as exc:
+            _err(exc.render())
+            errors += 1
+            continue
+        for w in plan.warnings:
+            if strict:
+                w.severity = "error"
+            _err(w.render(plan.sources))
+            warnings += 1
+    if errors or (strict and warnings):
+        raise typer.Exit(1)
+    typer.echo(f"{warnings} warning{'s' if warnings != 1 else ''}" if warnings else "ok: no warnings")
+
+
+@app.command()
+def graph(spec: str, fmt: str = typer.Option("mermaid", "--format", "-f", help="mermaid, dot, svg or png"),
+          output: Optional[str] = typer.Option(None, "-o", "--output", help="file to write (default: stdout for text)"),
+          param: Optional[List[str]] = typer.Option(None, "--param", "-p")):
+    """Draw the spec's dependency graph (svg/png need Graphviz's 'dot')."""
+    from . import render
+
+    plan = _compile(spec, _params(param))
+    if fmt == "mermaid":
+        text = render.mermaid(plan.ir)
+    elif fmt in ("dot", "svg", "png"):
+        text = render.dot(plan.ir)
+    else:
+        _err(f"error: unknown format '{fmt}'; use mermaid, dot, svg or png")
+        raise typer.Exit(2)
+    if fmt in ("svg", "png"):
+        exe = shutil.which("dot")
+        if exe is None:
+            _err("error: svg and png need Graphviz's 'dot' program, which is not installed\n"
+                 "  hint: install Graphviz (apt-get install graphviz), or use --format dot or mermaid")
+            raise typer.Exit(1)
+        if output is None:
+            _err(f"error: --format {fmt} writes a file: give -o FILE")
+            raise typer.Exit(2)
+        tmp = output + ".part"
+        proc = subprocess.run([exe, f"-T{fmt}", "-o", tmp], input=text.encode(), capture_output=True)
+        if proc.returncode != 0:
+            _err(f"error: dot failed: {proc.stderr.decode(errors='replace').strip()}")
+            raise typer.Exit(1)
+        os.replace(tmp, output)
+        typer.echo(f"wrote {output}")
+        return
+    if output:
+        with open(output + ".part", "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.replace(output + ".part", output)
+        typer.echo(f"wrote {output}")
+    else:
+        typer.echo(text, nl=False)
+
+
+@app.command()
+def schema(output: Optional[str] = typer.Option(None, "-o", "--output")):
+    """Print the JSON Schema of spec files (for editor completion and checking)."""
+    from ..compiler.schema import json_schema
+
+    text = json.dumps(json_schema(), indent=2, sort_keys=True) + "\n"
+    if output:
+        with open(output, "w", encoding="utf-8") as fh:
+            fh.write(text)
+    else:
+        typer.echo(text, nl=False)
+
+
+@app.command()
+def build(spec: str, output: str = typer.Option(..., "-o", "--output", help="plan file to write (.plan.json)"),
+          param: Optional[List[str]] = typer.Option(None, "--param", "-p")):
+    """Compile a spec to a plan file; 'scarab run PLAN' then starts without the compiler."""
+    plan = _compile(spec, _params(param))
+    with open(output + ".part", "w", encoding="utf-8") as fh:
+        fh.write(plan.to_json() + "\n")
+    os.replace(output + ".part", output)
+    typer.echo(f"wrote {output}")
+
+
+@app.command(context_settings={"allow_extra_args": True, "ignore_unknown_options": True})
+def run(ctx: typer.Context,
+        spec: str = typer.Argument(..., help="a spec (.yaml) or a compiled plan (.plan.json)"),
+        inputs: Optional[str] = typer.Option(None, "--inputs", "-i", help="scripted input events (JSON lines)"),
+        sim: Optional[str] = typer.Option(None, "--sim", help="run in the built-in simulator with this world"),
+        seed: Optional[int] = typer.Option(None, "--seed", help="simulator noise seed (default: the world's)"),
+        duration: Optional[float] = typer.Option(None, "--duration", "-d", help="stop after this many seconds"),
+        speed: Optional[float] = typer.Option(None, "--speed", help="run on the wall clock at this speed (1 = real time)"),
+        record: Optional[str] = typer.Option(None, "--record", help="record every input event to this log"),
+        param: Optional[List[str]] = typer.Option(None, "--param", "-p", help="override a param: name=value"),
+        quiet: bool = typer.Option(False, "--quiet", "-q", help="do not print output events")):
+    """Run a controller: on scripted inputs, in the simulator, or on a robot (--serial/--tcpip)."""
+    from .runner import RunOptions, run_spec
+
+    opts = RunOptions(spec=spec, inputs=inputs, sim=sim, seed=seed, duration=duration, speed=speed,
+                      record=record, params=_params(param), quiet=quiet, robot_args=list(ctx.args))
+    raise typer.Exit(run_spec(opts))
+
+
+@app.command()
+def replay(log: str, check_outputs: bool = typer.Option(False, "--check", help="compare with the recorded outputs"),
+           quiet: bool = typer.Option(False, "--quiet", "-q")):
+    """Replay a recorded run: the same inputs at the same times give the same outputs."""
+    from .runner import replay_log
+
+    raise typer.Exit(replay_log(log, check_outputs, quiet))
+
+
+def _mount_sim() -> None:
+    try:
+        from ..sim.cli import app as sim_app
+    except ImportError:
+        return
+    app.add_typer(sim_app, name="sim", help="The built-in simulator (serve a world over TCP)")
+
+
+_mount_sim()
+
+
+def main() -> None:
+    """Console entry point: SIGTERM ends a run like Ctrl-C does, so motors are stopped."""
+    def on_term(signum, frame):
+        raise SystemExit(128 + signum)
+
+    signal.signal(signal.SIGTERM, on_term)
+    try:
+        app()
+    except Exception as exc:  # a bug of ours, not the user's: say so plainly
+        import traceback
+
+        path = os.path.join(os.environ.get("TMPDIR", "/tmp"), "scarab-crash.txt")
+        with open(path, "w", encoding="utf-8") as fh:
+            traceback.print_exc(file=fh)
+        _err(f"internal error: {exc.__class__.__name__}: {exc}\n  this is a bug in Scarab; the details are in {path}")
+        sys.exit(70)

@@ -1,0 +1,184 @@
+"""What ``scarab run`` and ``scarab replay`` do, outside the CLI's option parsing."""
+from __future__ import annotations
+
+import json
+import sys
+from dataclasses import dataclass, field
+from typing import Any
+
+from ..runtime.clock import VirtualClock, WallClock
+from ..runtime.values import to_json
+
+
+@dataclass
+class RunOptions:
+    spec: str
+    inputs: str | None = None
+    sim: str | None = None
+    seed: int | None = None
+    duration: float | None = None
+    speed: float | None = None
+    record: str | None = None
+    params: dict[str, str] = field(default_factory=dict)
+    quiet: bool = False
+    robot_args: list[str] = field(default_factory=list)
+
+
+def _err(text: str) -> None:
+    print(text, file=sys.stderr, flush=True)
+
+
+def load_plan(spec: str, params: dict[str, str]) -> dict | None:
+    """A plan from a .plan.json (no compiler loaded) or by compiling a spec; None on error."""
+    if spec.endswith(".json"):
+        try:
+            with open(spec, encoding="utf-8") as fh:
+                plan = json.load(fh)
+        except (OSError, json.JSONDecodeError) as exc:
+            _err(f"error: cannot read plan {spec}: {exc}")
+            return None
+        if params:
+            _err("error: --param needs the spec, not a compiled plan: build the plan again with --param")
+            return None
+        return plan
+    from ..compiler import SpecError, compile_file
+
+    try:
+        return compile_file(spec, params).ir
+    except SpecError as exc:
+        _err(exc.render())
+        return None
+
+
+class _Printer:
+    def __init__(self, quiet: bool):
+        self.quiet = quiet
+        self.out = sys.stdout
+
+    def __call__(self, t: float, name: str, value: Any) -> None:
+        if not self.quiet:
+            self.out.write(json.dumps({"t": round(t, 9), "signal": name, "value": to_json(value)}) + "\n")
+
+
+class _FaultReporter:
+    """Prints each failing signal's first error with its location, then counts repeats."""
+
+    def __init__(self) -> None:
+        self.seen: dict[str, int] = {}
+
+    def __call__(self, fault) -> None:
+        n = self.seen.get(fault.node, 0)
+        self.seen[fault.node] = n + 1
+        if n == 0:
+            _err(f"{fault.location}: runtime error in '{fault.node}' at t={fault.t:.3f}s: {fault.message}\n"
+                 f"  note: '{fault.node}' keeps its last value; robots are stopped until their motors fire again")
+
+    def summary(self) -> None:
+        for node, n in self.seen.items():
+            if n > 1:
+                _err(f"note: '{node}' failed {n} times")
+
+
+def run_spec(opts: RunOptions) -> int:
+    from ..runtime.engine import Engine
+    from ..runtime.program import Program
+    from ..runtime.record import EventsError, Recorder, ScriptedSource, read_events
+
+    plan = load_plan(opts.spec, opts.params)
+    if plan is None:
+        return 1
+    faults = _FaultReporter()
+    try:
+        program = Program(plan)
+    except ValueError as exc:
+        _err(f"error: {exc}")
+        return 1
+    sources = []
+    sim_handle = None
+    try:
+        if opts.inputs:
+            sources.append(ScriptedSource(read_events(opts.inputs, program.inputs), opts.inputs, program.inputs))
+        if opts.sim:
+            from .simrun import make_sim
+
+            sim_handle = make_sim(opts.sim, plan, opts.seed)
+            if sim_handle is None:
+                return 1
+            sources.extend(sim_handle.sources)
+        if opts.robot_args:
+            from .robotrun import make_robots
+
+            robots = make_robots(opts.robot_args, plan)
+            if robots is None:
+                return 1
+            sources.extend(robots)
+    except EventsError as exc:
+        _err(f"error: {exc}")
+        return 1
+    if not sources and program.inputs and opts.duration is None:
+        _err("error: this spec reads inputs (" + ", ".join(sorted(program.inputs)) + ") but none are connected\n"
+             "  hint: give --inputs EVENTS.jsonl, --sim WORLD, or a robot (--serial PORT / --tcpip HOST:PORT)")
+        return 2
+    realtime = any(s.realtime for s in sources)
+    clock = WallClock(opts.speed or 1.0) if (opts.speed is not None or realtime) else VirtualClock()
+    printer = _Printer(opts.quiet)
+    recorder = Recorder(opts.record, plan, opts.params) if opts.record else None
+    sinks = [printer] + ([recorder.output] if recorder else [])
+    engine = Engine(program, sources, clock, sinks, recorder, on_warning=lambda s, m: _err(f"warning: {s}: {m}"))
+    program.on_fault = lambda f: (faults(f), engine.fault(f))
+    code = 0
+    try:
+        summary = engine.run(opts.duration)
+    except KeyboardInterrupt:
+        _err("interrupted: motors stopped")
+        code = 130
+    except SystemExit as exc:
+        _err("terminated: motors stopped")
+        code = exc.code if isinstance(exc.code, int) else 1
+    else:
+        sys.stdout.flush()
+        if sim_handle is not None:
+            _err(sim_handle.summary())
+        _err(f"run ended ({summary.reason}) at t={summary.t_end:.3f}s: {summary.events} input events, "
+             f"{summary.outputs} outputs, {len(summary.faults)} runtime errors")
+    finally:
+        sys.stdout.flush()
+        if recorder is not None:
+            recorder.close()
+        faults.summary()
+    return code
+
+
+def replay_log(path: str, check: bool, quiet: bool) -> int:
+    from ..runtime.engine import Engine
+    from ..runtime.program import Program
+    from ..runtime.record import EventsError, ScriptedSource, read_log
+
+    try:
+        plan, events, recorded = read_log(path)
+    except EventsError as exc:
+        _err(f"error: {exc}")
+        return 1
+    program = Program(plan)
+    got: list = []
+    printer = _Printer(quiet)
+
+    def keep(t, name, value):
+        got.append((t, name, to_json(value)))
+
+    engine = Engine(program, [ScriptedSource(events, path, program.inputs)], VirtualClock(), [printer, keep])
+    program.on_fault = _FaultReporter()
+    summary = engine.run(None)
+    if check:
+        want = [tuple(x) for x in recorded]
+        if got != want:
+            for i, (a, b) in enumerate(zip(got, want)):
+                if a != b:
+                    _err(f"replay differs at output {i + 1}: recorded {b}, replayed {a}")
+                    return 1
+            _err(f"replay differs: recorded {len(want)} outputs, replayed {len(got)}")
+            return 1
+        _err(f"replay matches the recording: {len(got)} outputs")
+    else:
+        _err(f"replayed {summary.events} input events, {summary.outputs} outputs")
+    return 0

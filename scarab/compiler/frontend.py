@@ -1,0 +1,377 @@
+"""Pass 3: turn one validated spec file into definitions with parsed expressions.
+
+Every expression is parsed here, and every AST node's position is moved from the
+expression's own text to the spec file, so later passes can point at the exact
+character.  Nothing is resolved yet: names are still text.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from pydantic import ValidationError
+
+from ..dsl import ast as A
+from ..dsl.parser import ParseError, parse_expr
+from .diagnostics import Diagnostic, SourceCache, Span, SpecError, did_you_mean
+from .loader import Document, Path
+from .schema import FORMS, InputDecl, SpecModel, UseEntry, parse_duration
+
+
+@dataclass
+class SignalDef:
+    """One entry of ``signals:`` or ``outputs:`` (outputs are lifts)."""
+
+    name: str
+    kind: str  # a key of schema.FORMS, or "output"
+    exprs: dict[str, A.Node]  # role -> expression: expr, init, step, when, sample, value0, until0...
+    refs: dict[str, list[tuple[str, Span]]]  # role -> signal names written as references
+    opts: dict[str, Any]
+    span: Span
+    doc: str | None = None
+
+
+@dataclass
+class InputDef:
+    name: str
+    type_text: str
+    type_span: Span
+    init: A.Node | None
+    span: Span
+    doc: str | None = None
+
+
+@dataclass
+class UseDef:
+    module: str
+    alias: str | None
+    params: dict[str, A.Node]
+    span: Span
+    robot: str | None = None
+
+
+@dataclass
+class ModuleDef:
+    """Everything one spec file declares, parsed but not resolved."""
+
+    path: str
+    name: str
+    description: str | None
+    uses: list[UseDef] = field(default_factory=list)
+    robots: dict[str, str | None] | None = None
+    robots_span: Span | None = None
+    params: dict[str, tuple[A.Node, Span]] = field(default_factory=dict)
+    inputs: dict[str, InputDef] = field(default_factory=dict)
+    functions: dict[str, tuple[A.Node, Span]] = field(default_factory=dict)
+    signals: dict[str, SignalDef] = field(default_factory=dict)
+    outputs: dict[str, SignalDef] = field(default_factory=dict)
+
+
+def _relocate(node: A.Node, doc: Document, at: Path) -> A.Node:
+    pos = doc.scalars.get(at)
+    for n in A.walk(node):
+        n.file = doc.path
+        if pos is not None:
+            n.line, n.col = pos.at(n.line, n.col)
+            n.end_line, n.end_col = pos.at(n.end_line, n.end_col)
+        for p in _patterns(n):
+            p.file = doc.path
+            if pos is not None:
+                p.line, p.col = pos.at(p.line, p.col)
+                p.end_line, p.end_col = pos.at(p.end_line, p.end_col)
+    return node
+
+
+def _patterns(n: A.Node):
+    pats: list = []
+    if isinstance(n, A.Lambda):
+        pats = list(n.params)
+    elif isinstance(n, A.Let):
+        pats = [p for p, _ in n.bindings]
+    out = []
+    while pats:
+        p = pats.pop()
+        out.append(p)
+        if isinstance(p, A.PTuple):
+            pats.extend(p.items)
+    return out
+
+
+class Frontend:
+    """Builds a ModuleDef from a Document, collecting every diagnostic it can."""
+
+    def __init__(self, doc: Document, sources: SourceCache):
+        self.doc, self.sources = doc, sources
+        self.errors: list[Diagnostic] = []
+
+    def error(self, message: str, at: Path | Span | None, hint: str | None = None) -> None:
+        span = at if isinstance(at, Span) or at is None else self.doc.span(at)
+        self.errors.append(Diagnostic("error", message, span, hint))
+
+    # ---- expressions ------------------------------------------------------
+    def expr(self, value: Any, at: Path) -> A.Node | None:
+        """Parse the YAML value at ``at`` as an expression (mappings are records)."""
+        span = self.doc.span(at)
+        if value is None:
+            self.error("missing expression", at, "write a value or an expression after the colon")
+            return None
+        if isinstance(value, dict):
+            fields = []
+            for k, v in value.items():
+                sub = self.expr(v, at + (k,))
+                if sub is None:
+                    return None
+                fields.append((str(k), sub))
+            node = A.Record(fields)
+        elif isinstance(value, list):
+            items = []
+            for i, v in enumerate(value):
+                sub = self.expr(v, at + (i,))
+                if sub is None:
+                    return None
+                items.append(sub)
+            node = A.ListExpr(items)
+        else:
+            if isinstance(value, bool):
+                text = "True" if value else "False"
+            elif isinstance(value, (int, float)):
+                text = repr(value)
+            else:
+                text = str(value)
+            try:
+                return _relocate(parse_expr(text), self.doc, at)
+            except ParseError as exc:
+                pos = self.doc.scalars.get(at)
+                line, col = pos.at(exc.line, exc.col) if pos else (span.line, span.col)
+                self.error(f"syntax error: {exc.message}", Span(self.doc.path, line, col), exc.hint)
+                return None
+        node.file = self.doc.path
+        node.line, node.col, node.end_line, node.end_col = span.line, span.col, span.end_line or span.line, span.end_col or span.col
+        return node
+
+    def ref(self, value: Any, at: Path) -> tuple[str, Span] | None:
+        """A signal name written where a form expects one."""
+        span = self.doc.span(at)
+        if isinstance(value, str) and value.replace(".", "_").isidentifier() and value[:1].islower():
+            pos = self.doc.scalars.get(at)
+            if pos is not None:
+                line, col = pos.at(1, 1)
+                span = Span(self.doc.path, line, col, line, col + len(value))
+            return value, span
+        self.error(f"expected the name of a signal, found {value!r}", at,
+                   "define the expression as a signal of its own and name it here")
+        return None
+
+    def refs(self, value: Any, at: Path) -> list[tuple[str, Span]]:
+        if isinstance(value, list):
+            out = [self.ref(v, at + (i,)) for i, v in enumerate(value)]
+        else:
+            out = [self.ref(value, at)]
+        return [r for r in out if r is not None]
+
+    # ---- validation -------------------------------------------------------
+    def validate(self, model_cls, data: Any, at: Path):
+        try:
+            return model_cls.model_validate(data)
+        except ValidationError as exc:
+            for err in exc.errors():
+                self._schema_error(err, at, model_cls)
+            return None
+
+    def _schema_error(self, err: dict, at: Path, model_cls) -> None:
+        loc = tuple(x for x in err["loc"] if not (isinstance(x, str) and ("[" in x or x in ("str", "int", "float", "bool", "dict", "list"))))
+        path = at + loc
+        kind = err["type"]
+        field_name = loc[-1] if loc else None
+        if kind == "extra_forbidden":
+            allowed = sorted(getattr(model_cls, "model_fields", {}).keys()) if len(loc) == 1 else []
+            allowed = [("as" if a == "as_" else a) for a in allowed]
+            hint = did_you_mean(str(field_name), allowed) if allowed else None
+            if hint is None and allowed:
+                hint = "allowed here: " + ", ".join(allowed)
+            key_span = self.doc.spans.get(path + ("<key>",)) or self.doc.span(path)
+            self.error(f"unknown field '{field_name}'", key_span, hint)
+        elif kind == "missing":
+            self.error(f"missing field '{field_name}'", path[:-1], f"add '{field_name}: ...'")
+        else:
+            msg = err["msg"]
+            if msg.startswith("Value error, "):
+                msg = msg[len("Value error, "):]
+            where = f"'{field_name}': " if isinstance(field_name, str) else ""
+            self.error(f"{where}{msg[0].lower() + msg[1:]}", path)
+
+    # ---- the module -------------------------------------------------------
+    def build(self) -> ModuleDef:
+        data = self.doc.data
+        if not isinstance(data, dict):
+            self.error("a spec must be a mapping with at least 'name:'", ())
+            raise SpecError(self.errors, self.sources)
+        spec = self.validate(SpecModel, data, ())
+        if spec is None:
+            raise SpecError(self.errors, self.sources)
+        mod = ModuleDef(self.doc.path, spec.name, spec.description)
+        self._uses(spec, mod)
+        self._robots(spec, mod)
+        for name, value in spec.params.items():
+            node = self.expr(value, ("params", name))
+            if node is not None:
+                mod.params[name] = (node, self._key(("params", name)))
+        for name, value in spec.inputs.items():
+            self._input(name, value, mod)
+        for name, value in spec.functions.items():
+            node = self.expr(value, ("functions", name))
+            if node is None:
+                continue
+            if not isinstance(node, A.Lambda):
+                self.error(f"function '{name}' must be a lambda", ("functions", name),
+                           "write it as \\x, y -> expression")
+                continue
+            mod.functions[name] = (node, self._key(("functions", name)))
+        for name, value in spec.signals.items():
+            sig = self._signal(name, value)
+            if sig is not None:
+                mod.signals[name] = sig
+        for name, value in spec.outputs.items():
+            node = self.expr(value, ("outputs", name))
+            if node is not None:
+                mod.outputs[name] = SignalDef(name, "output", {"expr": node}, {}, {}, self._key(("outputs", name)))
+        if self.errors:
+            raise SpecError(self.errors, self.sources)
+        return mod
+
+    def _key(self, at: Path) -> Span:
+        return self.doc.spans.get(at + ("<key>",)) or self.doc.span(at)
+
+    def _uses(self, spec: SpecModel, mod: ModuleDef) -> None:
+        for i, entry in enumerate(spec.use):
+            at = ("use", i)
+            if isinstance(entry, str):
+                mod.uses.append(UseDef(entry, None, {}, self.doc.span(at)))
+                continue
+            params = {}
+            for k, v in entry.params.items():
+                node = self.expr(v, at + ("params", k))
+                if node is not None:
+                    params[k] = node
+            mod.uses.append(UseDef(entry.module, entry.as_, params, self.doc.span(at), entry.robot))
+
+    def _robots(self, spec: SpecModel, mod: ModuleDef) -> None:
+        if spec.robots is None:
+            return
+        mod.robots_span = self.doc.span(("robots",))
+        if isinstance(spec.robots, list):
+            names = {r: None for r in spec.robots}
+        else:
+            names = {r: (d.profile if d else None) for r, d in spec.robots.items()}
+        for r in names:
+            if not r.isidentifier() or not r[:1].islower():
+                self.error(f"'{r}' is not a valid robot name", ("robots",), "robot names start with a lower-case letter")
+        if not names:
+            self.error("'robots' is empty", ("robots",), "name at least one robot, or remove 'robots:' for one unnamed robot")
+        mod.robots = names
+
+    def _input(self, name: str, value: Any, mod: ModuleDef) -> None:
+        at = ("inputs", name)
+        if isinstance(value, str):
+            decl = InputDecl(type=value)
+            type_at = at
+        else:
+            decl = value
+            type_at = at + ("type",)
+        init = self.expr(decl.init, at + ("init",)) if decl.init is not None else None
+        pos = self.doc.scalars.get(type_at)
+        tspan = self.doc.span(type_at)
+        if pos is not None:
+            line, col = pos.at(1, 1)
+            tspan = Span(self.doc.path, line, col, line, col + len(decl.type))
+        mod.inputs[name] = InputDef(name, decl.type, tspan, init, self._key(at), decl.doc)
+
+    def _signal(self, name: str, value: Any) -> SignalDef | None:
+        at = ("signals", name)
+        key = self._key(at)
+        if not isinstance(value, dict):
+            node = self.expr(value, at)
+            return SignalDef(name, "lift", {"expr": node}, {}, {}, key) if node is not None else None
+        forms = [k for k in value if k in FORMS]
+        if len(forms) != 1:
+            if forms:
+                self.error(f"signal '{name}' has more than one form: {', '.join(forms)}", at,
+                           "split it into one signal per form")
+            else:
+                guess = next((did_you_mean(str(k), FORMS) for k in value if did_you_mean(str(k), FORMS)), None)
+                self.error(f"signal '{name}' is a mapping but names no form", at,
+                           guess or "use an expression, or one of: " + ", ".join(sorted(FORMS))
+                           + "; to write a record, quote it: \"{x: 1}\"")
+            return None
+        kind = forms[0]
+        model = self.validate(FORMS[kind], value, at)
+        if model is None:
+            return None
+        exprs: dict[str, A.Node] = {}
+        refs: dict[str, list[tuple[str, Span]]] = {}
+        opts: dict[str, Any] = {}
+
+        def e(role: str, field_name: str | None = None) -> None:
+            field_name = field_name or role
+            v = value.get(field_name)
+            if v is not None:
+                node = self.expr(v, at + (field_name,))
+                if node is not None:
+                    exprs[role] = node
+
+        def dur(field_name: str) -> None:
+            seconds = parse_duration(value[field_name])
+            if seconds is None or seconds <= 0:
+                self.error(f"'{field_name}' must be a positive duration like 100ms, 3s or 2min, not {value[field_name]!r}",
+                           at + (field_name,))
+            else:
+                opts[field_name] = seconds
+
+        if kind == "lift":
+            e("expr", "lift")
+        elif kind == "fold":
+            refs["over"] = self.refs(value["fold"], at + ("fold",))
+            e("init")
+            e("step")
+        elif kind == "merge":
+            refs["over"] = self.refs(value["merge"], at + ("merge",))
+        elif kind == "keep_if":
+            refs["over"] = self.refs(value["keep_if"], at + ("keep_if",))
+            e("when")
+            e("init")
+        elif kind in ("drop_repeats", "count", "prev", "delay", "history"):
+            refs["over"] = self.refs(value[kind], at + (kind,))
+            if kind in ("prev", "delay"):
+                e("init")
+            if kind == "delay":
+                dur("by")
+            if kind == "history":
+                dur("over")
+            if kind in ("delay", "history"):
+                opts["max"] = model.max
+        elif kind == "sample":
+            e("sample")
+            refs["on"] = self.refs(value["on"], at + ("on",))
+        elif kind == "every":
+            dur("every")
+        elif kind == "sync":
+            refs["over"] = self.refs(value["sync"], at + ("sync",))
+            opts["max"] = model.max
+        elif kind == "switch":
+            stages = value["switch"]
+            for i, stage in enumerate(stages):
+                node = self.expr(stage.get("value"), at + ("switch", i, "value"))
+                if node is not None:
+                    exprs[f"value{i}"] = node
+                if stage.get("until") is not None:
+                    node = self.expr(stage["until"], at + ("switch", i, "until"))
+                    if node is not None:
+                        exprs[f"until{i}"] = node
+            opts["stages"] = len(stages)
+            opts["stage_spans"] = [self.doc.span(at + ("switch", i)) for i in range(len(stages))]
+        return SignalDef(name, kind, exprs, refs, opts, key, model.doc)
+
+
+def build_module(doc: Document, sources: SourceCache) -> ModuleDef:
+    """Validate and parse one spec Document; raise SpecError with every problem found."""
+    return Frontend(doc, sources).build()

@@ -1,0 +1,278 @@
+"""Pass 4: load the modules a spec uses and lay every definition out in one namespace.
+
+Each module instance gets a *scope* (its own names, its imports, the robot whose
+sensors its bare names reach).  Definitions get global ids: ``leg`` in the root,
+``avoid.leg`` for a module imported ``as: avoid``; a module imported without ``as``
+shares the importer's names, and two definitions of one name are an error.
+"""
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from importlib import resources
+from typing import Any
+
+from ..dsl import ast as A
+from ..dsl.parser import ParseError, parse_expr
+from .diagnostics import Diagnostic, SourceCache, Span, SpecError, did_you_mean
+from .frontend import InputDef, ModuleDef, SignalDef, build_module
+from .loader import load_yaml
+from .robot import ROBOT_INPUTS, ROBOT_OUTPUTS
+
+
+class Scope:
+    """Names visible inside one module instance."""
+
+    def __init__(self, prefix: str, robot: str | None | bool, path: str):
+        self.prefix = prefix  # "" or "alias." (nested: "a.b.")
+        self.robot = robot  # None: the unnamed robot; "r1": that robot; False: bare robot names are not allowed
+        self.path = path
+        self.names: dict[str, tuple[str, Any]] = {}  # name -> (kind, target): node/param/func gid, ns Scope, robot name
+        self.exports: dict[str, tuple[str, Any]] = {}
+
+
+@dataclass
+class NodeInfo:
+    gid: str
+    kind: str  # input | lift | fold | ... | output
+    scope: Scope
+    span: Span
+    sig: SignalDef | None = None
+    input: InputDef | None = None
+    robot_input: str | None = None  # "infrared" for robot inputs
+    output: str | None = None  # output name (qualified for named robots)
+
+
+@dataclass
+class ParamInfo:
+    gid: str
+    expr: A.Node
+    scope: Scope
+    span: Span
+    overridden: bool = False
+
+
+@dataclass
+class FuncInfo:
+    gid: str
+    expr: A.Lambda
+    scope: Scope
+    span: Span
+
+
+@dataclass
+class Linked:
+    root: ModuleDef
+    root_scope: Scope
+    sources: SourceCache
+    nodes: dict[str, NodeInfo] = field(default_factory=dict)
+    params: dict[str, ParamInfo] = field(default_factory=dict)
+    functions: dict[str, FuncInfo] = field(default_factory=dict)
+    robots: dict[str | None, str | None] = field(default_factory=dict)  # robot name -> profile
+    modules: list[str] = field(default_factory=list)
+
+    def robot_input(self, robot: str | None, name: str, span: Span, scope: Scope) -> str:
+        """The gid of a robot input, created the first time it is read."""
+        gid = name if robot is None else f"{robot}.{name}"
+        if gid not in self.nodes:
+            self.nodes[gid] = NodeInfo(gid, "input", scope, span, robot_input=name)
+            self.robots.setdefault(robot, None)
+        return gid
+
+
+def library_path(name: str) -> str | None:
+    p = resources.files("scarab.lib").joinpath(f"{name}.yaml")
+    return str(p) if p.is_file() else None
+
+
+def library_modules() -> list[str]:
+    return sorted(p.name[:-5] for p in resources.files("scarab.lib").iterdir() if p.name.endswith(".yaml"))
+
+
+class Linker:
+    def __init__(self, sources: SourceCache):
+        self.sources = sources
+        self.errors: list[Diagnostic] = []
+        self.cache: dict[str, ModuleDef] = {}
+        self.instances: dict[tuple, Scope] = {}
+        self.stack: list[str] = []
+        self.linked: Linked | None = None
+
+    def error(self, message: str, span: Span | None, hint: str | None = None) -> None:
+        self.errors.append(Diagnostic("error", message, span, hint))
+
+    def load(self, path: str) -> ModuleDef:
+        if path not in self.cache:
+            try:
+                with open(path, encoding="utf-8") as fh:
+                    text = fh.read()
+            except OSError as exc:
+                raise SpecError(Diagnostic("error", f"cannot read {path}: {exc.strerror}", None,
+                                           "check the path")) from None
+            self.cache[path] = build_module(load_yaml(path, text, self.sources), self.sources)
+        return self.cache[path]
+
+    def link(self, path: str, overrides: dict[str, str]) -> Linked:
+        root = self.load(path)
+        robot: str | None | bool = None if root.robots is None else False
+        scope = Scope("", robot, path)
+        self.linked = Linked(root, scope, self.sources)
+        if root.robots is not None:
+            for r, profile in root.robots.items():
+                scope.names[r] = ("robot", r)
+                self.linked.robots[r] = profile
+        self.populate(root, scope, {}, is_root=True)
+        self.apply_overrides(overrides)
+        if self.errors:
+            raise SpecError(self.errors, self.sources)
+        return self.linked
+
+    def apply_overrides(self, overrides: dict[str, str]) -> None:
+        for name, text in overrides.items():
+            info = self.linked.params.get(name)
+            where = f"<--param {name}>"
+            if info is None:
+                hint = did_you_mean(name, self.linked.params) or (
+                    "this spec has params: " + ", ".join(sorted(self.linked.params)) if self.linked.params else "this spec has no params")
+                self.error(f"--param {name}: no such param", None, hint)
+                continue
+            self.sources.add(where, text)
+            try:
+                node = parse_expr(text)
+            except ParseError as exc:
+                self.error(f"--param {name}: syntax error: {exc.message}", Span(where, exc.line, exc.col), exc.hint)
+                continue
+            for n in A.walk(node):
+                n.file = where
+            info.expr, info.overridden = node, True
+            info.scope = Scope("", False, where)  # an override is a constant: it sees no signals
+
+    def resolve_module_path(self, module: str, importer: str, span: Span) -> str | None:
+        if "/" in module or module.endswith((".yaml", ".yml")):
+            p = os.path.normpath(os.path.join(os.path.dirname(importer), module))
+            if not os.path.isfile(p):
+                self.error(f"module file '{module}' not found (looked for {p})", span)
+                return None
+            return p
+        p = library_path(module)
+        if p is None:
+            self.error(f"unknown library module '{module}'", span,
+                       did_you_mean(module, library_modules()) or ("library modules: " + ", ".join(library_modules())))
+        return p
+
+    def define(self, scope: Scope, name: str, kind: str, gid: str, span: Span) -> bool:
+        old = scope.names.get(name)
+        if old is not None and old != (kind, gid):
+            self.error(f"'{name}' is defined twice", span, "rename one of them, or import the module with 'as:'")
+            return False
+        scope.names[name] = (kind, gid)
+        return True
+
+    def populate(self, mod: ModuleDef, scope: Scope, param_overrides: dict[str, tuple[A.Node, Scope]], is_root: bool) -> None:
+        linked = self.linked
+        if mod.path in self.stack:
+            chain = " -> ".join(os.path.basename(p) for p in self.stack + [mod.path])
+            self.error(f"modules use each other in a circle: {chain}", None, "move the shared signals into a third module")
+            return
+        self.stack.append(mod.path)
+        if mod.path not in linked.modules:
+            linked.modules.append(mod.path)
+        for use in mod.uses:
+            path = self.resolve_module_path(use.module, mod.path, use.span)
+            if path is None:
+                continue
+            sub = self.load(path)
+            if sub.outputs:
+                first = next(iter(sub.outputs.values()))
+                self.error(f"module '{use.module}' declares outputs; modules export signals only", first.span,
+                           "turn the output into a signal and set the output in the spec that uses the module")
+                continue
+            robot = scope.robot
+            if use.robot is not None:
+                if linked.root.robots is None or use.robot not in linked.root.robots:
+                    self.error(f"unknown robot '{use.robot}'", use.span,
+                               did_you_mean(use.robot, linked.root.robots or {}) or "declare it under 'robots:'")
+                robot = use.robot
+            prefix = scope.prefix + (use.alias + "." if use.alias else "")
+            overrides = {k: (v, scope) for k, v in use.params.items()}
+            for k, v in use.params.items():
+                if k not in sub.params:
+                    self.error(f"module '{use.module}' has no param '{k}'", Span(v.file, v.line, v.col),
+                               did_you_mean(k, sub.params) or ("its params: " + ", ".join(sorted(sub.params)) if sub.params else "it has no params"))
+            key = (path, prefix, robot, tuple(sorted(use.params)), tuple(id(v) for _, v in sorted(use.params.items())))
+            sub_scope = self.instances.get(key)
+            if sub_scope is None and not use.params:
+                sub_scope = next((s for k, s in self.instances.items() if k[:3] == key[:3] and not k[3]), None)
+            if sub_scope is None:
+                sub_scope = Scope(prefix, robot, path)
+                self.instances[key] = sub_scope
+                self.populate(sub, sub_scope, overrides, is_root=False)
+            if use.alias:
+                self.define(scope, use.alias, "ns", sub_scope, use.span)  # type: ignore[arg-type]
+            else:
+                for name, entry in sub_scope.exports.items():
+                    old = scope.names.get(name)
+                    if old is not None and old != entry:
+                        self.error(f"'{name}' from module '{use.module}' clashes with another definition of '{name}'",
+                                   use.span, f"import it with 'as:', e.g. {{module: {use.module}, as: {use.module.split('/')[-1].split('.')[0]}}}")
+                    scope.names[name] = entry
+        for name, (expr, span) in mod.params.items():
+            gid = scope.prefix + name
+            if self.define(scope, name, "param", gid, span):
+                override = param_overrides.get(name)
+                if override is not None:
+                    linked.params[gid] = ParamInfo(gid, override[0], override[1], span, overridden=True)
+                else:
+                    linked.params[gid] = ParamInfo(gid, expr, scope, span)
+                scope.exports[name] = ("param", gid)
+        for name, (expr, span) in mod.functions.items():
+            gid = scope.prefix + name
+            if self.define(scope, name, "func", gid, span):
+                linked.functions[gid] = FuncInfo(gid, expr, scope, span)
+                scope.exports[name] = ("func", gid)
+        for name, inp in mod.inputs.items():
+            gid = scope.prefix + name
+            if name in ROBOT_INPUTS and scope.robot is not False:
+                self.error(f"input '{name}' has the name of a robot sensor", inp.span,
+                           "rename it; robot sensors are available without declaring them")
+                continue
+            if self.define(scope, name, "node", gid, inp.span):
+                linked.nodes[gid] = NodeInfo(gid, "input", scope, inp.span, input=inp)
+                scope.exports[name] = ("node", gid)
+        for name, sig in mod.signals.items():
+            gid = scope.prefix + name
+            if self.define(scope, name, "node", gid, sig.span):
+                linked.nodes[gid] = NodeInfo(gid, sig.kind, scope, sig.span, sig=sig)
+                scope.exports[name] = ("node", gid)
+        if is_root:
+            for name, sig in mod.outputs.items():
+                self._output(name, sig, scope)
+        self.stack.pop()
+
+    def _output(self, name: str, sig: SignalDef, scope: Scope) -> None:
+        linked = self.linked
+        robots = linked.root.robots
+        head, _, tail = name.partition(".")
+        if tail:
+            if robots is None or head not in robots:
+                self.error(f"output '{name}' names an unknown robot '{head}'", sig.span,
+                           did_you_mean(head, robots or {}) or "declare the robot under 'robots:'")
+                return
+            if tail not in ROBOT_OUTPUTS:
+                self.error(f"robot output '{name}' is not one of: {', '.join(ROBOT_OUTPUTS)}", sig.span,
+                           did_you_mean(tail, ROBOT_OUTPUTS))
+                return
+            linked.robots.setdefault(head, None)
+        elif name in ROBOT_OUTPUTS:
+            if robots is not None:
+                self.error(f"this spec names its robots, so '{name}' must say which: e.g. '{next(iter(robots))}.{name}'", sig.span)
+                return
+            linked.robots.setdefault(None, None)
+        gid = "output:" + name
+        linked.nodes[gid] = NodeInfo(gid, "output", scope, sig.span, sig=sig, output=name)
+
+
+def link(path: str, overrides: dict[str, str] | None = None, sources: SourceCache | None = None) -> Linked:
+    """Load ``path`` and every module it uses; raise SpecError listing every problem."""
+    linker = Linker(sources or SourceCache())
+    return linker.link(path, overrides or {})

@@ -1,0 +1,212 @@
+"""Pass 9: the plan, a JSON-able description of the checked program.
+
+The plan holds typed expression trees in a small IR (lists like ``["bin", "+", a, b]``),
+the nodes in their evaluation order, and for every event source (each input, each
+timer node, and the start tick) the nodes it can reach.  Everything is emitted in a
+stable order, so compiling the same spec twice gives byte-identical plans.  The
+runtime turns a plan into Python (``scarab.runtime.codegen``) without needing the
+compiler, lark, networkx or pydantic.
+"""
+from __future__ import annotations
+
+import networkx as nx
+
+from ..dsl import ast as A
+from ..dsl import types as T
+from .builtins import BUILTINS, CONSTANTS
+from .link import Linked
+from .resolve import Deps
+from .robot import ROBOT_INPUTS
+
+PLAN_VERSION = 1
+TIMER_KINDS = ("every", "delay", "history")
+
+
+class _IR:
+    def __init__(self, ids: dict[str, int], params: dict[str, int], funcs: dict[str, int]):
+        self.ids, self.params, self.funcs = ids, params, funcs
+
+    def pat(self, p: A.Node):
+        if isinstance(p, A.PName):
+            return ["var", p.var]
+        if isinstance(p, A.PWild):
+            return ["wild"]
+        return ["ptuple", [self.pat(i) for i in p.items]]
+
+    def __call__(self, n: A.Node):
+        if isinstance(n, A.Lit):
+            v = n.value
+            if isinstance(v, int) and not isinstance(v, bool) and isinstance(T.prune(n.type), T.TCon) and T.prune(n.type).name == "Float":
+                v = float(v)
+            return ["lit", v]
+        if isinstance(n, A.Tag):
+            return ["lit", n.name]
+        if isinstance(n, A.NothingLit):
+            return ["nothing"]
+        if isinstance(n, A.Name):
+            kind, target = n.ref
+            if kind == "local":
+                return ["local", target]
+            if kind in ("node", "self"):
+                return ["node", self.ids[target]]
+            if kind == "param":
+                return ["param", self.params[target]]
+            if kind == "func":
+                return ["func", self.funcs[target]]
+            if kind == "const":
+                return ["lit", CONSTANTS[target][0]]
+            if kind == "builtin":
+                return ["builtin", next(iter(BUILTINS[target].values())).rt]
+        if isinstance(n, A.Call):
+            args = [self(a) for a in n.args]
+            if isinstance(n.fn, A.Tag):
+                return ["just", args[0]]
+            if isinstance(n.fn, A.Name) and n.fn.ref[0] == "builtin":
+                b = BUILTINS[n.fn.ref[1]][len(n.args)]
+                rt = b.rt
+                if rt == "sum" and _is_float(n.type):
+                    rt = "sumf"
+                return ["call_rt", rt, args]
+            return ["call", self(n.fn), args]
+        if isinstance(n, A.Field):
+            return ["field", self(n.obj), n.name]
+        if isinstance(n, A.Index):
+            obj_t = T.prune(n.obj.type)
+            if isinstance(obj_t, T.TCon) and obj_t.name == "Tuple":
+                return ["tindex", self(n.obj), self(n.index)]
+            return ["call_rt", "index", [self(n.obj), self(n.index)]]
+        if isinstance(n, A.Slice):
+            return ["slice", self(n.obj), self(n.lo) if n.lo else None, self(n.hi) if n.hi else None]
+        if isinstance(n, A.If):
+            return ["if", self(n.cond), self(n.then), self(n.other)]
+        if isinstance(n, A.Let):
+            return ["let", [[self.pat(p), self(e)] for p, e in n.bindings], self(n.body)]
+        if isinstance(n, A.Lambda):
+            return ["lambda", [self.pat(p) for p in n.params], self(n.body)]
+        if isinstance(n, A.BinOp):
+            a, b = self(n.left), self(n.right)
+            special = {"/": "div", "//": "idiv", "%": "mod"}
+            if n.op in special:
+                return ["call_rt", special[n.op], [a, b]]
+            if n.op == "^":
+                return ["call_rt", "fpow" if _is_float(n.type) else "ipow", [a, b]]
+            return ["bin", "+" if n.op == "++" else n.op, a, b]
+        if isinstance(n, A.UnOp):
+            return ["un", n.op, self(n.operand)]
+        if isinstance(n, A.Record):
+            return ["record", [[k, self(v)] for k, v in n.fields]]
+        if isinstance(n, A.Update):
+            return ["update", self(n.base), [[k, self(v)] for k, v in n.fields]]
+        if isinstance(n, A.TupleExpr):
+            return ["tuple", [self(i) for i in n.items]]
+        if isinstance(n, A.ListExpr):
+            return ["list", [self(i) for i in n.items]]
+        raise TypeError(f"no IR for {n!r}")
+
+
+def _is_float(t) -> bool:
+    p = T.prune(t)
+    return isinstance(p, T.TCon) and p.name == "Float"
+
+
+def zero_ir(t: T.Type):
+    """The IR of a type's zero value (the value of an input before its first event)."""
+    p = T.prune(t)
+    if isinstance(p, T.TRecord):
+        fields, _ = T.record_fields(p)
+        return ["record", [[k, zero_ir(v)] for k, v in sorted(fields.items())]]
+    if isinstance(p, T.TCon):
+        simple = {"Int": 0, "Float": 0.0, "Bool": False, "String": "", "Tag": "None"}
+        if p.name in simple:
+            return ["lit", simple[p.name]]
+        if p.name == "List":
+            return ["list", []]
+        if p.name == "Maybe":
+            return ["nothing"]
+        if p.name == "Tuple":
+            return ["tuple", [zero_ir(a) for a in p.args]]
+    return ["lit", 0]
+
+
+def value_ir(v, t: T.Type):
+    """The IR of a Python value of type ``t`` (robot input defaults)."""
+    p = T.prune(t)
+    if isinstance(p, T.TRecord):
+        fields, _ = T.record_fields(p)
+        return ["record", [[k, value_ir(v[k], fields[k])] for k in fields]]
+    if isinstance(p, T.TCon) and p.name == "List":
+        return ["list", [value_ir(x, p.args[0]) for x in v]]
+    return ["lit", v]
+
+
+def build_plan(linked: Linked, deps: dict[str, Deps], graph: nx.DiGraph, order: list[str],
+               p_order: list[str], f_order: list[str], typed, spec_path: str) -> dict:
+    ids = {gid: i for i, gid in enumerate(order)}
+    pids = {gid: i for i, gid in enumerate(p_order)}
+    fids = {gid: i for i, gid in enumerate(f_order)}
+    ir = _IR(ids, pids, fids)
+    nodes = []
+    inputs = {}
+    outputs = {}
+    for gid in order:
+        info = linked.nodes[gid]
+        d = deps[gid]
+        t = typed.nodes[gid]
+        node = {
+            "id": ids[gid], "name": gid, "kind": info.kind, "type": T.show(t), "loc": str(info.span),
+            "triggers": sorted({ids[g] for g, _ in d.triggers}),
+            "reads": sorted({ids[g] for g, _ in d.reads} - {ids[g] for g, _ in d.triggers}),
+        }
+        if info.kind == "input":
+            if info.robot_input is not None:
+                node["init"] = value_ir(ROBOT_INPUTS[info.robot_input][1], t)
+            elif info.input.init is not None:
+                node["init"] = ir(info.input.init)
+            else:
+                node["init"] = zero_ir(t)
+            inputs[gid] = {"id": ids[gid], "type": T.show(t)}
+        else:
+            sig = info.sig
+            node["exprs"] = {role: ir(e) for role, e in sorted(sig.exprs.items())}
+            opts = {k: v for k, v in sig.opts.items() if k != "stage_spans"}
+            if opts:
+                node["opts"] = opts
+            if info.kind in ("fold", "merge", "keep_if", "drop_repeats", "count", "prev", "delay", "history", "sync", "sample"):
+                # the order written in the spec matters (merge is left-biased, sync pairs a with b)
+                roles = sig.refs.get("over") or sig.refs.get("on") or []
+                node["over"] = [ids[linked_gid] for linked_gid in _over(roles, d)]
+            node["zero"] = zero_ir(t)
+            if info.kind == "output":
+                node["output"] = info.output
+                outputs[info.output] = ids[gid]
+        nodes.append(node)
+    trig = nx.DiGraph()
+    trig.add_nodes_from(range(len(order)))
+    for n in nodes:
+        for s in n["triggers"]:
+            trig.add_edge(s, n["id"])
+    sources = [n["id"] for n in nodes if n["kind"] == "input" or n["kind"] in TIMER_KINDS]
+    roots = [n["id"] for n in nodes if n["kind"] in ("lift", "output", "switch") and not n["triggers"]]
+    reach = {str(s): sorted(nx.descendants(trig, s)) for s in sources}
+    start: set[int] = set(roots)
+    for r in roots:
+        start |= nx.descendants(trig, r)
+    reach["start"] = sorted(start)
+    params = [{"name": g, "type": T.show(typed.params[g]), "expr": ir(linked.params[g].expr),
+               "loc": str(linked.params[g].span)} for g in p_order]
+    funcs = [{"name": g, "params": [ir.pat(p) for p in linked.functions[g].expr.params],
+              "body": ir(linked.functions[g].expr.body), "loc": str(linked.functions[g].span)} for g in f_order]
+    robots = sorted(("" if r is None else r) for r in linked.robots)
+    return {
+        "scarab_plan": PLAN_VERSION, "spec": linked.root.name, "path": spec_path,
+        "params": params, "functions": funcs, "nodes": nodes, "inputs": inputs, "outputs": outputs,
+        "reach": reach, "robots": robots,
+    }
+
+
+def _over(refs, d: Deps) -> list[str]:
+    # triggers recorded by the resolver, in the order the spec wrote them
+    seen = []
+    for g, _ in d.triggers[: len(refs)]:
+        seen.append(g)
+    return seen

@@ -1,0 +1,293 @@
+"""Pass 5: resolve every name to what it means, with did-you-mean when it means nothing.
+
+Sets ``Name.ref`` to one of ``("node", gid)``, ``("self", gid)`` (a fold's previous
+value), ``("param", gid)``, ``("func", gid)``, ``("builtin", name)``, ``("const", name)``
+or ``("local", var)``, and rewrites qualified names (``r1.infrared``, ``avoid.turn``)
+written as field access into single Names.  Records each node's dependencies:
+*triggers* (make it fire) and *reads* (only sampled), with the span of each use.
+"""
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field
+
+from ..dsl import ast as A
+from .builtins import BUILTINS, CONSTANTS
+from .diagnostics import Diagnostic, Span, SpecError, did_you_mean
+from .link import Linked, NodeInfo, Scope
+from .robot import ROBOT_INPUTS
+
+
+@dataclass
+class Deps:
+    triggers: list[tuple[str, Span]] = field(default_factory=list)
+    reads: list[tuple[str, Span]] = field(default_factory=list)
+    params: set[str] = field(default_factory=set)
+    funcs: set[str] = field(default_factory=set)
+
+
+@dataclass
+class _Ctx:
+    what: str  # for messages: "a param", "a function", ...
+    nodes: str | None  # "trigger" | "read" | None (signals not allowed)
+    self_gid: str | None = None
+    locals: dict[str, str] = field(default_factory=dict)
+
+
+def span_of(n: A.Node) -> Span:
+    return Span(n.file, n.line, n.col, n.end_line, n.end_col)
+
+
+class Resolver:
+    def __init__(self, linked: Linked):
+        self.linked = linked
+        self.errors: list[Diagnostic] = []
+        self.vars = itertools.count()
+        self.deps: dict[str, Deps] = {}
+
+    def error(self, message: str, node: A.Node | Span, hint: str | None = None) -> None:
+        span = node if isinstance(node, Span) else span_of(node)
+        self.errors.append(Diagnostic("error", message, span, hint))
+
+    # ---- entry --------------------------------------------------------------
+    def run(self) -> dict[str, Deps]:
+        L = self.linked
+        for gid, p in L.params.items():
+            d = self.deps.setdefault("param:" + gid, Deps())
+            p.expr = self.expr(p.expr, p.scope, _Ctx("a param", None), d)
+        for gid, f in L.functions.items():
+            d = self.deps.setdefault("func:" + gid, Deps())
+            f.expr = self.expr(f.expr, f.scope, _Ctx("a function", None), d)
+        for gid in list(L.nodes):
+            self.node(L.nodes[gid])
+        for gid in L.nodes:  # robot inputs are created as they are first read
+            self.deps.setdefault(gid, Deps())
+        if self.errors:
+            raise SpecError(self.errors, L.sources)
+        return self.deps
+
+    def node(self, info: NodeInfo) -> None:
+        d = self.deps.setdefault(info.gid, Deps())
+        sc = info.scope
+        if info.kind == "input":
+            if info.input is not None and info.input.init is not None:
+                info.input.init = self.expr(info.input.init, sc, _Ctx("an input's init", None), d)
+            return
+        sig = info.sig
+        for role, names in sig.refs.items():
+            for name, span in names:
+                gid = self.signal_name(name, span, sc)
+                if gid is not None:
+                    if gid == info.gid:
+                        self.error(f"signal '{info.gid}' cannot be defined over itself", span,
+                                   "a fold's step sees its previous value under its own name")
+                    else:
+                        d.triggers.append((gid, span))
+        trig = "trigger"
+        roles = {
+            "lift": {"expr": trig}, "output": {"expr": trig},
+            "fold": {"init": "read", "step": "read"},
+            "keep_if": {"when": "read", "init": "read"},
+            "sample": {"sample": "read"},
+            "prev": {"init": "read"}, "delay": {"init": "read"},
+        }.get(info.kind, {})
+        for role, e in list(sig.exprs.items()):
+            mode = roles.get(role, trig if info.kind == "switch" else "read")
+            ctx = _Ctx(f"signal '{info.gid}'", mode, info.gid if (info.kind == "fold" and role == "step") else None)
+            sig.exprs[role] = self.expr(e, sc, ctx, d)
+
+    def signal_name(self, name: str, span: Span, scope: Scope) -> str | None:
+        """Resolve a name written where a form expects a signal (``fold: position``)."""
+        parts = name.split(".")
+        entry = self.lookup(parts[0], scope)
+        for part in parts[1:]:
+            if entry is None:
+                break
+            entry = self.member(entry, part)
+        if entry is not None and entry[0] == "robot_input":
+            robot, sensor, _ = entry[1]
+            return self.linked.robot_input(robot, sensor, span, scope)
+        if entry is not None and entry[0] == "node":
+            return entry[1]
+        if entry is None:
+            self.error(f"unknown signal '{name}'", span, self.suggest(parts[0], scope))
+        else:
+            self.error(f"'{name}' is a {entry[0]}, not a signal", span)
+        return None
+
+    # ---- lookup -------------------------------------------------------------
+    def lookup(self, name: str, scope: Scope):
+        entry = scope.names.get(name)
+        if entry is not None:
+            return entry
+        if name in ROBOT_INPUTS and scope.robot is not False:
+            return ("robot_input", (scope.robot, name, scope))
+        return None
+
+    def member(self, entry, part: str):
+        kind, target = entry
+        if kind == "ns":
+            return self.lookup(part, target) if part in target.names else None
+        if kind == "robot":
+            return ("robot_input", (target, part, None)) if part in ROBOT_INPUTS else None
+        return None
+
+    def suggest(self, name: str, scope: Scope, ctx: _Ctx | None = None) -> str | None:
+        pool = set(scope.names) | set(BUILTINS) | set(CONSTANTS)
+        if scope.robot is not False:
+            pool |= set(ROBOT_INPUTS)
+        if ctx is not None:
+            pool |= set(ctx.locals)
+        hint = did_you_mean(name, pool)
+        if hint is None and scope.robot is False and name in ROBOT_INPUTS:
+            robots = [r for r in (self.linked.root.robots or {})]
+            if robots:
+                hint = f"this spec names its robots: write {robots[0]}.{name}"
+        return hint
+
+    # ---- expressions --------------------------------------------------------
+    def expr(self, n: A.Node, scope: Scope, ctx: _Ctx, d: Deps) -> A.Node:
+        if isinstance(n, A.Name):
+            return self.name(n, scope, ctx, d)
+        if isinstance(n, A.Field):
+            q = self.qualified(n, scope, ctx)
+            if q is not None:
+                name, entry, rest = q
+                result = self.name(name, scope, ctx, d, entry=entry)
+                for part in rest:  # r1.wheels.left: the rest is field access on the value
+                    result = A.Field(result, part, line=n.line, col=n.col, end_line=n.end_line, end_col=n.end_col, file=n.file)
+                return result
+            n.obj = self.expr(n.obj, scope, ctx, d)
+            return n
+        if isinstance(n, A.Lambda):
+            inner = _Ctx(ctx.what, ctx.nodes, ctx.self_gid, dict(ctx.locals))
+            for p in n.params:
+                self.bind(p, inner)
+            n.body = self.expr(n.body, scope, inner, d)
+            return n
+        if isinstance(n, A.Let):
+            inner = _Ctx(ctx.what, ctx.nodes, ctx.self_gid, dict(ctx.locals))
+            new = []
+            for pat, e in n.bindings:
+                e = self.expr(e, scope, inner, d)  # sequential: later bindings see earlier ones
+                self.bind(pat, inner)
+                new.append((pat, e))
+            n.bindings = new
+            n.body = self.expr(n.body, scope, inner, d)
+            return n
+        if isinstance(n, A.Call):
+            if isinstance(n.fn, A.Tag):
+                if n.fn.name != "Just":
+                    self.error(f"'{n.fn.name}' is a tag and cannot be called", n.fn,
+                               "only Just(x) takes an argument; tags are plain values")
+                n.args = [self.expr(a, scope, ctx, d) for a in n.args]
+                return n
+            n.fn = self.expr(n.fn, scope, ctx, d, ) if not isinstance(n.fn, A.Name) else self.name(n.fn, scope, ctx, d, call_arity=len(n.args))
+            n.args = [self.expr(a, scope, ctx, d) for a in n.args]
+            return n
+        for attr in ("obj", "index", "lo", "hi", "cond", "then", "other", "left", "right", "operand", "base"):
+            sub = getattr(n, attr, None)
+            if isinstance(sub, A.Node):
+                setattr(n, attr, self.expr(sub, scope, ctx, d))
+        if isinstance(n, (A.Record, A.Update)):
+            n.fields = [(k, self.expr(v, scope, ctx, d)) for k, v in n.fields]
+        if isinstance(n, (A.TupleExpr, A.ListExpr)):
+            n.items = [self.expr(v, scope, ctx, d) for v in n.items]
+        return n
+
+    def bind(self, p: A.Node, ctx: _Ctx) -> None:
+        if isinstance(p, A.PName):
+            p.var = f"l{next(self.vars)}"
+            ctx.locals[p.name] = p.var
+        elif isinstance(p, A.PTuple):
+            for item in p.items:
+                self.bind(item, ctx)
+
+    def qualified(self, n: A.Field, scope: Scope, ctx: _Ctx):
+        """``r1.infrared`` or ``avoid.turn`` written as field access: (Name, entry, rest) or None."""
+        chain = []
+        cur: A.Node = n
+        while isinstance(cur, A.Field):
+            chain.append(cur.name)
+            cur = cur.obj
+        if not isinstance(cur, A.Name) or cur.id in ctx.locals:
+            return None
+        entry = scope.names.get(cur.id)
+        if entry is None or entry[0] not in ("ns", "robot"):
+            return None
+        chain.reverse()
+        text = cur.id
+        used = 0
+        while used < len(chain) and entry[0] in ("ns", "robot"):
+            part = chain[used]
+            nxt = self.member(entry, part)
+            if nxt is None:
+                what = "robot" if entry[0] == "robot" else "module"
+                pool = list(ROBOT_INPUTS) if entry[0] == "robot" else list(entry[1].names)
+                self.error(f"{what} '{text}' has no '{part}'", n, did_you_mean(part, pool))
+                entry = ("error", None)
+                break
+            text += "." + part
+            entry = nxt
+            used += 1
+        name = A.Name(text, line=cur.line, col=cur.col, end_line=n.end_line, end_col=n.end_col, file=n.file)
+        return name, entry, chain[used:] if entry[0] != "error" else []
+
+    def name(self, n: A.Name, scope: Scope, ctx: _Ctx, d: Deps, entry=None, call_arity: int | None = None) -> A.Node:
+        return self._name(n, scope, ctx, d, entry, call_arity)
+
+    def _name(self, n: A.Name, scope: Scope, ctx: _Ctx, d: Deps, entry, call_arity) -> A.Node:
+        if entry is None:
+            if n.id in ctx.locals:
+                n.ref = ("local", ctx.locals[n.id])
+                return n
+            if ctx.self_gid is not None and n.id == ctx.self_gid.rsplit(".", 1)[-1]:
+                n.ref = ("self", ctx.self_gid)
+                return n
+            entry = self.lookup(n.id, scope)
+        if entry is not None and entry[0] == "error":
+            return n
+        if entry is None:
+            if n.id in CONSTANTS:
+                n.ref = ("const", n.id)
+                return n
+            if n.id in BUILTINS:
+                n.ref = ("builtin", n.id)
+                return n
+            self.error(f"unknown name '{n.id}'", n, self.suggest(n.id, scope, ctx))
+            n.ref = ("error", n.id)
+            return n
+        kind, target = entry
+        if kind == "robot_input":
+            robot, sensor, _ = target
+            gid = self.linked.robot_input(robot, sensor, span_of(n), scope)
+            kind, target = "node", gid
+        if kind == "node":
+            if ctx.nodes is None:
+                self.error(f"{ctx.what} cannot read the signal '{n.id}'", n,
+                           "params and functions are constants; pass the signal's value as an argument" if ctx.what == "a function"
+                           else "params, inits and functions are computed before any signal exists")
+                n.ref = ("error", n.id)
+                return n
+            (d.triggers if ctx.nodes == "trigger" else d.reads).append((target, span_of(n)))
+            n.ref = ("node", target)
+            n.id = target
+            return n
+        if kind == "param":
+            d.params.add(target)
+            n.ref = ("param", target)
+            return n
+        if kind == "func":
+            d.funcs.add(target)
+            n.ref = ("func", target)
+            return n
+        what = {"ns": "a module", "robot": "a robot"}[kind]
+        self.error(f"'{n.id}' is {what}, not a value", n,
+                   f"name one of its signals: {n.id}.something" if kind == "ns" else f"name one of its sensors, e.g. {n.id}.infrared")
+        n.ref = ("error", n.id)
+        return n
+
+
+def resolve(linked: Linked) -> dict[str, Deps]:
+    """Resolve every expression of ``linked`` in place; return each definition's dependencies."""
+    return Resolver(linked).run()

@@ -1,0 +1,1 @@
+"""Scarab khepera layer."""

@@ -1,0 +1,1 @@
+"""Scarab runtime layer."""

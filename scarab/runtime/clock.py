@@ -1,0 +1,71 @@
+"""Clocks: the only place the runtime learns what time it is.
+
+The runtime and the simulator never read ``time.*`` themselves; they ask an injected
+clock.  ``VirtualClock`` jumps straight to the next deadline (exact and as fast as the
+CPU allows: tests, lockstep simulation, replay).  ``WallClock`` follows the machine's
+monotonic clock, optionally scaled (``speed=2`` runs twice as fast as real time).
+"""
+from __future__ import annotations
+
+import threading
+import time as _time
+from typing import Protocol
+
+
+class Clock(Protocol):
+    """What the engine and the sources may ask of time."""
+
+    #: True when time only moves because the engine moves it.
+    virtual: bool
+
+    def now(self) -> float:
+        """Seconds since the run started."""
+
+    def wait_until(self, t: float, wake: threading.Event | None = None) -> None:
+        """Block until ``now() >= t`` or until ``wake`` is set, whichever comes first."""
+
+
+class VirtualClock:
+    """Exact simulated time: ``wait_until(t)`` returns at once with ``now() == t``."""
+
+    virtual = True
+
+    def __init__(self, start: float = 0.0) -> None:
+        self._now = float(start)
+
+    def now(self) -> float:
+        return self._now
+
+    def advance(self, t: float) -> None:
+        """Move time forward to ``t`` (never backwards)."""
+        if t > self._now:
+            self._now = float(t)
+
+    def wait_until(self, t: float, wake: threading.Event | None = None) -> None:
+        self.advance(t)
+
+
+class WallClock:
+    """Real time from the monotonic clock, scaled by ``speed`` (1.0 = real time)."""
+
+    virtual = False
+
+    def __init__(self, speed: float = 1.0, monotonic=_time.monotonic) -> None:
+        if speed <= 0:
+            raise ValueError("speed must be positive")
+        self.speed = float(speed)
+        self._monotonic = monotonic
+        self._t0 = monotonic()
+
+    def now(self) -> float:
+        return (self._monotonic() - self._t0) * self.speed
+
+    def wait_until(self, t: float, wake: threading.Event | None = None) -> None:
+        while True:
+            remaining = (t - self.now()) / self.speed
+            if remaining <= 0:
+                return
+            if wake is None:
+                _time.sleep(min(remaining, 0.05))
+            elif wake.wait(min(remaining, 0.05)):
+                return

@@ -1,0 +1,103 @@
+"""A plan made runnable: generated Python, node values, and the program's own timers.
+
+``Program(plan)`` checks and compiles the plan's IR into Python (see ``codegen``), runs
+the init pass (every signal gets its initial value) and then offers the interface
+the engine drives: ``start``, ``push``, ``next_due`` and ``fire_due``.
+"""
+from __future__ import annotations
+
+import heapq
+from typing import Any, Callable
+
+from . import state as _state
+from .codegen import PlanError, generate
+from .engine import RuntimeFault
+from .lib import RT, ScarabError
+
+_SAFE_BUILTINS = {"Exception": Exception}
+
+
+def describe(exc: BaseException) -> str:
+    """A runtime error in words."""
+    if isinstance(exc, ScarabError):
+        return str(exc)
+    if isinstance(exc, ZeroDivisionError):
+        return "division by zero"
+    if isinstance(exc, RecursionError):
+        return "the expression nests too deeply"
+    if isinstance(exc, OverflowError):
+        return "a number grew too large"
+    return f"{exc.__class__.__name__}: {exc}"
+
+
+class Program:
+    """One run's state for a plan.
+
+    Args:
+        plan: the plan (a dict, as produced by the compiler or read from JSON).
+        on_fault: called with a RuntimeFault whenever an expression fails; the
+            signal keeps its last value and does not fire.
+    """
+
+    def __init__(self, plan: dict, on_fault: Callable[[RuntimeFault], None] | None = None):
+        if plan.get("scarab_plan") != 1:
+            raise PlanError("this plan was made by another version of Scarab; compile the spec again")
+        self.plan = plan
+        self.source = generate(plan)
+        code = compile(self.source, f"<scarab plan {plan.get('spec', '?')}>", "exec")
+        ns: dict[str, Any] = {"__builtins__": _SAFE_BUILTINS}
+        exec(code, ns)  # the text is generated from the checked IR only, see codegen
+        nodes = plan["nodes"]
+        self.names = [n["name"] for n in nodes]
+        self.locs = [n["loc"] for n in nodes]
+        self.V: list[Any] = [None] * len(nodes)
+        self.S: list[Any] = [None] * len(nodes)
+        self.K: list[Any] = [None] * len(plan["params"])
+        self.faults: list[RuntimeFault] = []
+        self.on_fault = on_fault
+        self._heap: list[tuple[float, int, int]] = []
+        self._seq = 0
+        self.now = 0.0
+        init, params, events = ns["build"](self.V, self.S, self.K, RT, self._fault, self._sched,
+                                           _state.MISSING, _state)
+        self.inputs = {name: spec["type"] for name, spec in plan["inputs"].items()}
+        self._push = {name: events[spec["id"]] for name, spec in plan["inputs"].items()}
+        self._timers = {k: v for k, v in events.items() if k != "start" and nodes[k]["kind"] != "input"}
+        self._start = events.get("start")
+        try:
+            params()
+        except Exception as exc:
+            raise PlanError(f"a param cannot be computed: {describe(exc)}") from None
+        init(0.0)
+
+    def _fault(self, node: int, exc: BaseException, now: float) -> None:
+        fault = RuntimeFault(now, self.names[node], self.locs[node], describe(exc))
+        self.faults.append(fault)
+        if self.on_fault is not None:
+            self.on_fault(fault)
+
+    def _sched(self, node: int, due: float) -> None:
+        self._seq += 1
+        heapq.heappush(self._heap, (due, self._seq, node))
+
+    # ---- the engine's interface ---------------------------------------------
+    def start(self, now: float) -> list:
+        self.now = now
+        return list(self._start(now)) if self._start is not None else []
+
+    def push(self, name: str, value: Any, now: float) -> list:
+        self.now = now
+        return self._push[name](value, now)
+
+    def next_due(self) -> float | None:
+        return self._heap[0][0] if self._heap else None
+
+    def fire_due(self, now: float) -> list:
+        self.now = now
+        _, _, node = heapq.heappop(self._heap)
+        return list(self._timers[node](now))
+
+    # ---- inspection -----------------------------------------------------------
+    def value(self, name: str) -> Any:
+        """The current value of a signal by name (tests, dashboards)."""
+        return self.V[self.names.index(name)]

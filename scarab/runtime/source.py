@@ -1,0 +1,82 @@
+"""The one small interface every input source implements.
+
+A *source* produces input events and may consume the outputs that fire.  Scripted
+events, timers, the simulator in lockstep, a Khepera on a serial line or TCP, and
+later the keyboard, the mouse and asynchronous workers all plug in here.
+
+There are two ways to produce events, and a source may use both:
+
+* **scheduled** (deterministic): ``next_due()`` says when the source's next event is
+  due; the engine advances its clock to that time and calls ``fire(now)``.  The
+  lockstep simulator and scripted inputs work this way, so runs on a virtual clock
+  are exact and as fast as the CPU allows.
+* **posted** (asynchronous): a thread of the source calls ``bus.post(name, value)``;
+  the engine stamps the event with the clock's time when it takes it, never earlier
+  than the last event it processed.  A robot link works this way; it needs a
+  wall clock (``realtime = True``).
+
+Input names are *qualified*: ``infrared`` for the default robot, ``r1.infrared`` for a
+robot named ``r1``.  Outputs are delivered with the same qualification (``motors``,
+``r1.motors``); a source ignores outputs that are not its own.
+
+Lifecycle, always in this order: ``open`` once, then any number of ``next_due`` /
+``fire`` / ``deliver`` calls from the engine's thread, then ``close`` exactly once,
+whatever ended the run (end of duration, Ctrl-C, an exception, a lost link).  A robot
+source must stop its motors in ``close`` and in ``fault``.
+"""
+from __future__ import annotations
+
+from abc import ABC
+from typing import Any, Mapping, Protocol
+
+from .clock import Clock
+
+Event = tuple[str, Any]
+
+
+class Bus(Protocol):
+    """What the engine offers a source."""
+
+    clock: Clock
+
+    def post(self, name: str, value: Any) -> None:
+        """Queue an input event from any thread; the engine stamps and runs it in order."""
+
+    def warn(self, source: str, message: str) -> None:
+        """Report a non-fatal problem (link errors, dropped lines) to the user."""
+
+    def stop(self, reason: str) -> None:
+        """Ask the engine to end the run (a source that cannot go on)."""
+
+
+class Source(ABC):
+    """Base class with do-nothing defaults; override what the source needs."""
+
+    #: A short name for messages: ``sim``, ``khepera:/dev/ttyUSB0``, ``events.jsonl``.
+    name: str = "source"
+    #: True when the source posts events from its own threads and needs a wall clock.
+    realtime: bool = False
+
+    def provides(self) -> Mapping[str, str]:
+        """Qualified input names this source can produce, with their Scarab type."""
+        return {}
+
+    def open(self, bus: Bus, wanted: frozenset[str]) -> None:
+        """Connect and start; ``wanted`` is the subset of ``provides()`` the plan reads."""
+
+    def next_due(self) -> float | None:
+        """Time of the next scheduled event, or None when there is none (yet)."""
+        return None
+
+    def fire(self, now: float) -> list[Event]:
+        """The scheduled events due at ``now`` (``now`` == the last ``next_due()``), in order."""
+        return []
+
+    def deliver(self, now: float, outputs: Mapping[str, Any]) -> None:
+        """Outputs that fired in one tick (only those that fired), keyed by qualified name."""
+
+    def fault(self, now: float, message: str) -> None:
+        """A runtime error happened in the controller: make the hardware safe."""
+
+    def close(self, reason: str) -> None:
+        """End of run, called exactly once: release resources, stop motors."""

@@ -1,0 +1,26 @@
+name: fsm-square
+description: |
+  Drive a square: a straight edge, then a quarter turn, forever (report 5.3.2).
+  Headings are compared with wrap_angle, so a turn that starts near 2*pi still ends
+  (the bug of the original FSMSquare).
+use: [odometry]
+params:
+  edge: 200.0          # mm per edge
+  turn: pi / 2         # radians per corner
+  forward: 3           # speed units (8 mm/s each)
+  spin: 2
+functions:
+  distance: \(ax, ay, _), (bx, by, _) -> sqrt((ax - bx) ^ 2 + (ay - by) ^ 2)
+  turned: \(_, _, a), (_, _, b) -> abs(wrap_angle(a - b))
+signals:
+  leg:
+    fold: position
+    init: {mode: Edge, start: "(0.0, 0.0, 0.0)"}
+    step: |
+      if leg.mode == Edge and distance(position, leg.start) > edge then {mode: Turn, start: position}
+      else if leg.mode == Turn and turned(position, leg.start) > turn then {mode: Edge, start: position}
+      else leg
+outputs:
+  motors: |
+    if leg.mode == Edge then {left: forward, right: forward}
+    else {left: -spin, right: spin}
