@@ -1,5 +1,152 @@
-"""Pass 8: warnings with codes, for specs that compile but are probably wrong."""
+"""Pass 8: warnings with codes, for specs that compile but are probably wrong.
+
+| code | what |
+|------|------|
+| W001 | a signal that nothing uses |
+| W002 | a signal that reaches no output |
+| W003 | a switch stage that can never be entered |
+| W004 | a form over a signal that never fires after the start tick |
+| W005 | a param nothing uses |
+| W006 | motor values outside the robot's range (+-127 speed units) |
+| W007 | an input nothing reads |
+
+Only the root spec's own definitions are linted; a module's signals are exports.
+"""
 from __future__ import annotations
 
-def run_lint(linked, deps, graph, ir, typed) -> list:
-    return []
+import networkx as nx
+
+from ..dsl import ast as A
+from .diagnostics import Diagnostic
+from .resolve import span_of
+from .robot import MOTOR_LIMIT
+
+
+def _w(code: str, message: str, span, hint: str | None = None) -> Diagnostic:
+    return Diagnostic("warning", message, span, hint, code=code)
+
+
+def run_lint(linked, deps, graph: nx.DiGraph, ir: dict, typed) -> list[Diagnostic]:
+    out: list[Diagnostic] = []
+    root = linked.root.path
+    nodes = linked.nodes
+    outputs = [g for g, n in nodes.items() if n.kind == "output"]
+    reaches_output: set[str] = set(outputs)
+    for o in outputs:
+        reaches_output |= nx.ancestors(graph, o)
+    mine = [g for g, n in nodes.items() if n.scope.path == root and n.robot_input is None]
+    for g in sorted(mine):
+        n = nodes[g]
+        if n.kind == "output":
+            continue
+        users = list(graph.successors(g))
+        what = "input" if n.kind == "input" else "signal"
+        if not users:
+            code = "W007" if n.kind == "input" else "W001"
+            out.append(_w(code, f"{what} '{g}' is never used", n.span, "remove it, or use it in an output"))
+        elif outputs and g not in reaches_output:
+            out.append(_w("W002", f"{what} '{g}' does not reach any output", n.span,
+                          "only signals that lead to an output affect the robot"))
+    # W003: switch stages
+    for g in sorted(mine):
+        n = nodes[g]
+        if n.kind != "switch":
+            continue
+        stages = n.sig.opts["stages"]
+        spans = n.sig.opts.get("stage_spans") or [n.span] * stages
+        for i in range(1, stages):
+            prev_until = n.sig.exprs.get(f"until{i - 1}")
+            never = prev_until is None or (isinstance(prev_until, A.Lit) and prev_until.value is False)
+            if never:
+                why = "has no 'until'" if prev_until is None else "waits for False, which never becomes true"
+                out.append(_w("W003", f"stage {i + 1} of switch '{g}' can never be entered: stage {i} {why}",
+                              spans[i], f"give stage {i} an 'until' condition, or remove the stages after it"))
+                break
+    # W004: forms over signals that never fire after the start tick
+    live: set[str] = set()
+    for g, n in nodes.items():
+        if n.kind in ("input", "every"):
+            live.add(g)
+            live |= nx.descendants(graph, g)
+    for g in sorted(mine):
+        n = nodes[g]
+        if n.kind in ("fold", "keep_if", "drop_repeats", "count", "prev", "delay", "history", "sample", "sync", "merge"):
+            over = [t for t, _ in deps[g].triggers]
+            if over and not any(t in live for t in over):
+                out.append(_w("W004", f"{n.kind} '{g}' is over a signal that never fires after the start tick",
+                              n.span, "a constant fires once, at start: fold over an input or a timer (every: 100ms)"))
+    # W005: params
+    used_params: set[str] = set()
+    for d in deps.values():
+        used_params |= d.params
+    for g, p in sorted(linked.params.items()):
+        if p.scope.path == root and g not in used_params and not p.overridden:
+            out.append(_w("W005", f"param '{g}' is never used", p.span, "remove it, or use it"))
+    # W006: motor range
+    for g in outputs:
+        n = nodes[g]
+        if n.output.rsplit(".", 1)[-1] != "motors":
+            continue
+        fields = _record_intervals(n.sig.exprs["expr"], linked)
+        for name, iv in sorted((fields or {}).items()):
+            if iv is not None and (iv[0] < -MOTOR_LIMIT or iv[1] > MOTOR_LIMIT):
+                bad = iv[1] if iv[1] > MOTOR_LIMIT else iv[0]
+                out.append(_w("W006", f"motors.{name} can be {bad:g}, outside the robot's range of -{MOTOR_LIMIT}..{MOTOR_LIMIT}",
+                              n.span, f"the robot clamps it to +-{MOTOR_LIMIT}; use clamp(-{MOTOR_LIMIT}, {MOTOR_LIMIT}, x) to say so"))
+    out.sort(key=lambda d: (d.span.file, d.span.line, d.span.col, d.code) if d.span else ("", 0, 0, d.code))
+    return out
+
+
+def _record_intervals(e: A.Node, linked) -> dict | None:
+    if isinstance(e, A.Record):
+        return {k: _interval(v, linked) for k, v in e.fields}
+    if isinstance(e, A.If):
+        a, b = _record_intervals(e.then, linked), _record_intervals(e.other, linked)
+        if a is None or b is None:
+            return a or b
+        return {k: _union(a.get(k), b.get(k)) for k in a.keys() | b.keys()}
+    if isinstance(e, A.Let):
+        return _record_intervals(e.body, linked)
+    return None
+
+
+def _union(a, b):
+    if a is None or b is None:
+        return a or b
+    return (min(a[0], b[0]), max(a[1], b[1]))
+
+
+def _interval(e: A.Node, linked, depth: int = 0):
+    """Bounds of a numeric expression when they can be known statically, else None."""
+    if depth > 50:
+        return None
+    if isinstance(e, A.Lit) and isinstance(e.value, (int, float)) and not isinstance(e.value, bool):
+        return (e.value, e.value)
+    if isinstance(e, A.Name) and e.ref and e.ref[0] == "param":
+        return _interval(linked.params[e.ref[1]].expr, linked, depth + 1)
+    if isinstance(e, A.If):
+        a, b = _interval(e.then, linked, depth + 1), _interval(e.other, linked, depth + 1)
+        return None if a is None or b is None else _union(a, b)
+    if isinstance(e, A.UnOp) and e.op == "-":
+        a = _interval(e.operand, linked, depth + 1)
+        return None if a is None else (-a[1], -a[0])
+    if isinstance(e, A.BinOp) and e.op in ("+", "-", "*"):
+        a, b = _interval(e.left, linked, depth + 1), _interval(e.right, linked, depth + 1)
+        if a is None or b is None:
+            return None
+        if e.op == "+":
+            return (a[0] + b[0], a[1] + b[1])
+        if e.op == "-":
+            return (a[0] - b[1], a[1] - b[0])
+        products = [x * y for x in a for y in b]
+        return (min(products), max(products))
+    if isinstance(e, A.Call) and isinstance(e.fn, A.Name) and e.fn.ref and e.fn.ref[0] == "builtin":
+        ivs = [_interval(a, linked, depth + 1) for a in e.args]
+        if e.fn.ref[1] == "clamp" and len(ivs) == 3 and ivs[0] and ivs[1]:
+            return (ivs[0][0], ivs[1][1])
+        if e.fn.ref[1] in ("min", "max") and len(ivs) == 2 and all(ivs):
+            f = min if e.fn.ref[1] == "min" else max
+            return (f(ivs[0][0], ivs[1][0]), f(ivs[0][1], ivs[1][1]))
+    if isinstance(e, A.Let):
+        return _interval(e.body, linked, depth + 1)
+    return None

@@ -1,0 +1,42 @@
+"""Shared helpers: compile spec text and run it on scripted events, exactly."""
+from __future__ import annotations
+
+import os
+import sys
+import textwrap
+
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+if ROOT not in sys.path:
+    sys.path.insert(0, ROOT)
+
+from scarab.compiler import compile_file  # noqa: E402
+from scarab.runtime.clock import VirtualClock  # noqa: E402
+from scarab.runtime.engine import Engine  # noqa: E402
+from scarab.runtime.record import ScriptedSource  # noqa: E402
+
+
+@pytest.fixture
+def spec_file(tmp_path):
+    """Write spec text to a file and return its path (messages name it 'spec.yaml')."""
+    def write(text: str, name: str = "spec.yaml") -> str:
+        path = tmp_path / name
+        path.write_text(textwrap.dedent(text).lstrip("\n"))
+        return str(path)
+    return write
+
+
+@pytest.fixture
+def run_spec(spec_file):
+    """Compile spec text and run it on events [(t, input, value)]; return (outputs, program)."""
+    def run(text: str, events, duration=None, params=None):
+        plan = compile_file(spec_file(text), params)
+        program = plan.instantiate()
+        outputs = []
+        engine = Engine(program, [ScriptedSource(events, "test", program.inputs)], VirtualClock(),
+                        [lambda t, n, v: outputs.append((round(t, 9), n, v))])
+        program.on_fault = engine.fault
+        engine.run(duration)
+        return outputs, program
+    return run
