@@ -174,16 +174,38 @@ class Frontend:
         try:
             return model_cls.model_validate(data)
         except ValidationError as exc:
+            seen = set()
             for err in exc.errors():
+                loc = self._loc(err)
+                if loc in seen:  # a union reports one error per member: say it once
+                    continue
+                seen.add(loc)
                 self._schema_error(err, at, model_cls)
             return None
 
+    @staticmethod
+    def _loc(err: dict) -> tuple:
+        return tuple(x for x in err["loc"] if not (isinstance(x, str) and ("[" in x or x in ("str", "int", "float", "bool", "dict", "list"))))
+
+    def _value_at(self, path: Path):
+        v = self.doc.data
+        for p in path:
+            try:
+                v = v[p]
+            except (KeyError, IndexError, TypeError):
+                return ...
+        return v
+
     def _schema_error(self, err: dict, at: Path, model_cls) -> None:
-        loc = tuple(x for x in err["loc"] if not (isinstance(x, str) and ("[" in x or x in ("str", "int", "float", "bool", "dict", "list"))))
+        loc = self._loc(err)
         path = at + loc
         kind = err["type"]
         field_name = loc[-1] if loc else None
-        if kind == "extra_forbidden":
+        if kind != "missing" and loc and self._value_at(path) is None:
+            key_span = self.doc.spans.get(path + ("<key>",)) or self.doc.span(path)
+            self.error(f"'{field_name}' has no value", key_span,
+                       "in {a: b, c: d} flow style, commas split entries: quote expressions that contain commas")
+        elif kind == "extra_forbidden":
             allowed = sorted(getattr(model_cls, "model_fields", {}).keys()) if len(loc) == 1 else []
             allowed = [("as" if a == "as_" else a) for a in allowed]
             hint = did_you_mean(str(field_name), allowed) if allowed else None

@@ -268,8 +268,8 @@ def _init(w: _Writer, E: _Expr, nodes: list[dict]) -> None:
                 _guard(w, [ex["init"]], [f"V[{i}] = {E(ex['init'])}"], i, zero)
             else:
                 w(f"V[{i}] = V[{over[0]}]")
-            if k == "prev":
-                w(f"S[{i}] = V[{over[0]}]")
+            if k == "prev":  # before the signal's second event, prev is its init (report 2.2)
+                w(f"S[{i}] = V[{i}]")
             if k == "delay":
                 w(f"S[{i}] = state.DelayState({float(n['opts']['by'])!r}, {int(n['opts']['max'])!r}, sched, {i})")
         elif k == "count":
