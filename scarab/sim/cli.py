@@ -1,0 +1,69 @@
+"""``scarab sim ...``: the simulator's commands (mounted by scarab/cli/main.py)."""
+from __future__ import annotations
+
+import ipaddress
+import threading
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from .errors import WorldError
+from .server import KheperaServer
+from .world import load_world
+
+app = typer.Typer(help="The built-in Khepera II simulator.", no_args_is_help=True)
+
+
+@app.callback()
+def _group() -> None:
+    """The built-in Khepera II simulator."""
+    # a callback keeps `serve` a subcommand even while it is the only one
+
+
+def _is_loopback(host: str) -> bool:
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return host == "localhost"
+
+
+@app.command()
+def serve(
+    world: Path = typer.Argument(..., help="World file (YAML), e.g. worlds/arena.yaml."),
+    host: str = typer.Option("127.0.0.1", help="Address to bind; anything but loopback exposes the robot."),
+    port: int = typer.Option(10020, help="Port of the first robot; robot i listens on PORT + i."),
+    speed: float = typer.Option(1.0, help="Simulated seconds per real second."),
+    push_ms: Optional[float] = typer.Option(None, "--push-ms", help="Send n/o/h lines unasked every N simulated ms."),
+    seed: Optional[int] = typer.Option(None, help="Noise seed (default: the world's)."),
+    duration: Optional[float] = typer.Option(None, help="Stop after this many real seconds."),
+) -> None:
+    """Serve the world's robots over TCP with the Khepera serial protocol."""
+    try:
+        w = load_world(world)
+    except WorldError as exc:
+        typer.echo(exc.render(), err=True)
+        raise typer.Exit(2)
+    if speed <= 0:
+        typer.echo("error: --speed must be positive", err=True)
+        raise typer.Exit(2)
+    if not _is_loopback(host):
+        typer.echo(f"warning: binding {host}: anyone who can reach it can drive the robot", err=True)
+    server = KheperaServer(w, host=host, port=port, speed=speed, push_ms=push_ms, seed=seed)
+    try:
+        server.start()
+    except OSError as exc:
+        typer.echo(f"error: cannot listen on {host}:{port}: {exc.strerror}", err=True)
+        raise typer.Exit(1)
+    for r, p in zip(server.sim.robots, server.ports):
+        label = f"robot '{r.name}'" if r.name else "robot"
+        typer.echo(f"{label} of world '{w.name}' on {host}:{p} (speed x{speed:g})")
+    done = threading.Event()
+    try:
+        done.wait(duration)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        server.truth()  # brings the world up to the moment we stopped
+        server.stop()
+    typer.echo(server.sim.summary())
