@@ -1,0 +1,103 @@
+"""The command line as a user runs it: exit codes, messages, files."""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def scarab(*args, cwd=ROOT):
+    return subprocess.run([sys.executable, "-m", "scarab", *args], cwd=cwd, capture_output=True, text=True, timeout=120)
+
+
+def test_check_ok_and_failing(tmp_path):
+    ok = scarab("check", "specs/click_counter.yaml", "specs/fsm_square.yaml")
+    assert (ok.returncode, ok.stdout) == (0, "ok: 2 specs checked\n")
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: bad\noutputs:\n  y: 1 +\n")
+    r = scarab("check", str(bad), "specs/click_counter.yaml")
+    assert r.returncode == 1
+    assert r.stderr.splitlines()[0] == f"{bad}:3:9: error: syntax error: the expression ends too early; expected an expression"
+    assert r.stderr.splitlines()[-1] == "1 of 2 specs failed"
+    assert "Traceback" not in r.stderr
+
+
+def test_lint_strict_fails_on_warnings(tmp_path):
+    spec = tmp_path / "w.yaml"
+    spec.write_text("name: w\nparams: {unused: 1}\noutputs:\n  y: 2\n")
+    assert scarab("lint", str(spec)).returncode == 0
+    r = scarab("lint", "--strict", str(spec))
+    assert r.returncode == 1
+    assert r.stderr.splitlines()[0] == f"{spec}:2:10: error [W005]: param 'unused' is never used"
+
+
+def test_graph_formats(tmp_path):
+    r = scarab("graph", "specs/fsm_square.yaml", "--format", "mermaid")
+    assert r.returncode == 0 and r.stdout.startswith("flowchart LR\n") and "n3 --> n4" in r.stdout
+    r = scarab("graph", "specs/fsm_square.yaml", "--format", "dot")
+    assert r.stdout.startswith('digraph "fsm-square" {')
+    out = tmp_path / "g.svg"
+    r = scarab("graph", "specs/fsm_square.yaml", "--format", "svg", "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    assert out.read_text().lstrip().startswith(("<?xml", "<svg"))
+    r = scarab("graph", "specs/fsm_square.yaml", "--format", "gif")
+    assert r.returncode == 2 and "unknown format 'gif'" in r.stderr
+
+
+def test_run_prints_output_events_and_replay_matches(tmp_path):
+    log = tmp_path / "run.log"
+    r = scarab("run", "specs/click_counter.yaml", "--inputs", "specs/click_counter.events.jsonl", "--record", str(log))
+    assert r.returncode == 0, r.stderr
+    lines = [json.loads(x) for x in r.stdout.splitlines()]
+    assert lines[0] == {"t": 0.5, "signal": "count", "value": 1}
+    assert [x["value"] for x in lines] == [1, 1, 2, 2]
+    assert not os.path.exists(str(log) + ".part")
+    rep = scarab("replay", str(log), "--check")
+    assert rep.returncode == 0, rep.stderr
+    assert rep.stdout == r.stdout
+    assert "replay matches the recording: 4 outputs" in rep.stderr
+
+
+def test_bad_events_file_says_where(tmp_path):
+    ev = tmp_path / "ev.jsonl"
+    ev.write_text('{"t": 0.1, "input": "is_clicked", "value": true}\n{"t": 0.2, "input": "is_clickd", "value": true}\n')
+    r = scarab("run", "specs/click_counter.yaml", "--inputs", str(ev))
+    assert r.returncode == 1
+    assert r.stderr.strip() == f"error: {ev}:2: the spec has no input 'is_clickd' (its inputs: is_clicked)"
+
+
+def test_schema_is_json_schema():
+    r = scarab("schema")
+    schema = json.loads(r.stdout)
+    assert schema["title"] == "Scarab spec"
+    assert {"name", "signals", "outputs", "params", "inputs", "use"} <= set(schema["properties"])
+    assert "Fold" in schema["$defs"]
+
+
+def test_run_a_compiled_plan(tmp_path):
+    plan = tmp_path / "c.plan.json"
+    assert scarab("build", "specs/click_counter.yaml", "-o", str(plan)).returncode == 0
+    r = scarab("run", str(plan), "--inputs", "specs/click_counter.events.jsonl")
+    assert [json.loads(x)["value"] for x in r.stdout.splitlines()] == [1, 1, 2, 2]
+
+
+def test_sim_runs_are_deterministic_and_seeded():
+    args = ("run", "specs/simple_wanderer.yaml", "--sim", "worlds/arena.yaml", "--duration", "20")
+    a, b = scarab(*args), scarab(*args)
+    assert a.returncode == 0, a.stderr
+    assert a.stdout == b.stdout and a.stdout.count("\n") == 801
+    assert "robot: distance" in a.stderr
+
+
+
+def test_sim_seed_changes_the_sensor_noise(tmp_path):
+    spec = tmp_path / "ir.yaml"
+    spec.write_text("name: ir\noutputs:\n  ir: infrared\n  light: light\n")
+    args = ("run", str(spec), "--sim", "worlds/dead_end.yaml", "--duration", "5")
+    a, b, c = scarab(*args), scarab(*args), scarab(*args, "--seed", "99")
+    assert a.returncode == 0, a.stderr
+    assert a.stdout == b.stdout
+    assert c.stdout != a.stdout
