@@ -16,7 +16,7 @@ $(BIN)/scarab: pyproject.toml
 setup: $(BIN)/scarab
 
 demo: setup
-	$(BIN)/scarab run specs/click_counter.yaml --inputs specs/click_counter.events.jsonl
+	$(BIN)/scarab run specs/simple_wanderer.yaml --sim worlds/arena.yaml --duration 60 --quiet
 
 test: setup
 	$(BIN)/python -m pytest
