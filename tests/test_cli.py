@@ -101,3 +101,21 @@ def test_sim_seed_changes_the_sensor_noise(tmp_path):
     assert a.returncode == 0, a.stderr
     assert a.stdout == b.stdout
     assert c.stdout != a.stdout
+
+
+def test_two_robots_driven_by_one_spec():
+    r = scarab("run", "specs/two_wanderers.yaml", "--sim", "worlds/duo.yaml", "--duration", "10")
+    assert r.returncode == 0, r.stderr
+    names = {json.loads(x)["signal"] for x in r.stdout.splitlines()}
+    assert names == {"west.motors", "east.motors"}
+    west = [ln for ln in r.stderr.splitlines() if ln.strip().startswith("west:")]
+    east = [ln for ln in r.stderr.splitlines() if ln.strip().startswith("east:")]
+    assert west and east and "distance 0.000 m" not in west[0] + east[0]
+
+
+def test_a_function_that_fails_to_type_is_reported_not_crashed(tmp_path):
+    spec = tmp_path / "f.yaml"
+    spec.write_text("name: f\nfunctions:\n  g: \\x -> x + True\noutputs:\n  y: g(1)\n")
+    r = scarab("check", str(spec))
+    assert r.returncode == 1
+    assert r.stderr.splitlines()[0] == f"{spec}:3:12: error: type mismatch: '+' works on numbers (Int or Float), but these are Bool"

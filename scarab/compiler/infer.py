@@ -35,6 +35,8 @@ def _conversion_hint(a: T.Type, b: T.Type) -> str | None:
     names = {getattr(pa, "name", None), getattr(pb, "name", None)}
     if names == {"Int", "Float"}:
         return "Int and Float do not mix: convert with float(n), or round/floor/truncate(x)"
+    if names == {"List", "Tuple"}:
+        return "a value indexed with [i] before its type is known is taken as a list; unpack tuples with a pattern: \\(x, y, a) -> ..."
     if "Tag" in names and "String" in names:
         return "tags (Edge) and strings (\"Edge\") are different types"
     return None
@@ -189,8 +191,12 @@ class Inferer:
         if kind in ("node", "self"):
             return self.t.nodes[target]
         if kind == "param":
+            if target not in self.t.params:
+                raise _Abort()
             return self.t.params[target]
         if kind == "func":
+            if target not in self.t.funcs:
+                raise _Abort()  # the function itself failed to type; that error is reported
             return self._relevel(T.instantiate(self.t.funcs[target], self.level))
         if kind == "const":
             return CONSTANTS[target][1]
@@ -265,10 +271,6 @@ class Inferer:
             self.infer(n.index)
             T.unify(n.index.type, T.INT)
             return p.args[k]
-        if isinstance(p, T.TVar) and isinstance(n.index, A.Lit) and isinstance(n.index.value, int):
-            self.fail(n, "cannot tell whether this is a list or a tuple",
-                      "unpack a tuple with a pattern, \\(x, y, a) -> ... or let (x, y, a) = p in ...; "
-                      "for a list, use it as one first (len(xs), map...)")
         self.expect(n.index, self.infer(n.index), T.INT, "an index")
         elem = self.fresh()
         self.expect(n.obj, obj, T.List(elem), "what is indexed")
@@ -301,10 +303,13 @@ class Inferer:
         if kind is not None:
             word = T.KIND_NAMES[kind]
             lp = T.prune(left)
-            if op == "++" and isinstance(lp, T.TCon) and lp.name == "List":
-                pass
-            else:
-                self.expect(n.left, left, self.fresh(kind), f"the operands of '{op}' ({word})")
+            if not (op == "++" and isinstance(lp, T.TCon) and lp.name == "List"):
+                try:
+                    T.unify(left, self.fresh(kind))
+                except T.UnifyError:
+                    works = {"number": "numbers (Int or Float)", "comparable": "numbers, strings and tags",
+                             "appendable": "strings and lists"}[word]
+                    self.fail(n, f"type mismatch: '{op}' works on {works}, but these are {T.show(left)}")
         if op in ("==", "!=", "<", "<=", ">", ">="):
             return T.BOOL
         return left
