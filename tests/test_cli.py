@@ -119,3 +119,28 @@ def test_a_function_that_fails_to_type_is_reported_not_crashed(tmp_path):
     r = scarab("check", str(spec))
     assert r.returncode == 1
     assert r.stderr.splitlines()[0] == f"{spec}:3:12: error: type mismatch: '+' works on numbers (Int or Float), but these are Bool"
+
+
+def test_unreachable_robot_is_an_error_not_a_crash():
+    r = scarab("run", "specs/simple_wanderer.yaml", "--tcpip", "127.0.0.1:1", "--duration", "1")
+    assert r.returncode == 1
+    assert r.stderr.startswith("error: ") and "127.0.0.1:1" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_run_over_tcp_against_the_simulator_server():
+    from scarab.sim import load_world
+    from scarab.sim.server import KheperaServer
+
+    server = KheperaServer(load_world(os.path.join(ROOT, "worlds/arena.yaml")), host="127.0.0.1", port=0, speed=1.0)
+    port = server.start()
+    try:
+        r = scarab("run", "specs/simple_wanderer.yaml", "--tcpip", f"127.0.0.1:{port}", "--poll", "50", "--duration", "1.5")
+    finally:
+        truth = server.truth()
+        server.stop()
+    assert r.returncode == 0, r.stderr
+    motors = [json.loads(x) for x in r.stdout.splitlines()]
+    assert motors and all(m["signal"] == "motors" for m in motors)
+    assert "run ended (duration)" in r.stderr
+    # expect: the simulated robot moved, and was stopped at the end of the run
+    assert truth[0].distance_mm > 5

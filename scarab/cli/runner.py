@@ -135,6 +135,9 @@ def run_spec(opts: RunOptions) -> int:
     except SystemExit as exc:
         _err("terminated: motors stopped")
         code = exc.code if isinstance(exc.code, int) else 1
+    except OSError as exc:  # a robot link that cannot be opened, a port that vanished
+        _err(f"error: {exc}")
+        code = 1
     else:
         sys.stdout.flush()
         if sim_handle is not None:

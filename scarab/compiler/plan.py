@@ -197,10 +197,11 @@ def build_plan(linked: Linked, deps: dict[str, Deps], graph: nx.DiGraph, order: 
     funcs = [{"name": g, "params": [ir.pat(p) for p in linked.functions[g].expr.params],
               "body": ir(linked.functions[g].expr.body), "loc": str(linked.functions[g].span)} for g in f_order]
     robots = sorted(("" if r is None else r) for r in linked.robots)
+    profiles = {("" if r is None else r): p for r, p in linked.robots.items() if p is not None}
     return {
         "scarab_plan": PLAN_VERSION, "spec": linked.root.name, "path": spec_path,
         "params": params, "functions": funcs, "nodes": nodes, "inputs": inputs, "outputs": outputs,
-        "reach": reach, "robots": robots,
+        "reach": reach, "robots": robots, "robot_profiles": dict(sorted(profiles.items())),
     }
 
 

@@ -1,0 +1,143 @@
+"""CPU time and memory of a 30-second headless run at 40 readings a second.
+
+Three processes talk to one fake robot (bench/khepera_fakerobot.py) on loopback TCP,
+at the same time:
+
+* ``scarab-poll``: Engine + KheperaSource asking for ``N`` every 25 ms (the robot's own
+  refresh rate, as a real Khepera must be asked) + a wall-avoider; no compiler, no GUI;
+* ``scarab-push``: the same with ``--poll 0`` against a second fake robot that pushes
+  an ``n`` line every 25 ms, as the simulator server does in push mode;
+* ``baseline``: the same polling and motor commands from a bare single-threaded loop
+  over a raw socket, in a fresh interpreter: the floor on this machine;
+* ``interpreter``: ``python -c pass``'s memory.
+
+Usage: ``python bench/khepera_footprint.py [SECONDS]`` (default 30).
+"""
+from __future__ import annotations
+
+import json
+import platform
+import resource
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def memory() -> dict[str, float]:
+    """VmRSS, VmHWM (peak RSS) and VmSize of this process, in MB."""
+    out = {}
+    for line in Path("/proc/self/status").read_text().splitlines():
+        key, _, value = line.partition(":")
+        if key in ("VmRSS", "VmHWM", "VmSize"):
+            out[key] = int(value.split()[0]) / 1024.0
+    return out
+
+
+def cpu() -> float:
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime
+
+
+def child_scarab(port: int, seconds: float, poll: str) -> dict:
+    sys.path.insert(0, str(ROOT))
+    t_imports = cpu()
+    from scarab.khepera.options import robot_sources_from_args
+    from scarab.runtime.clock import WallClock
+    from scarab.runtime.engine import Engine
+
+    class WallAvoider:
+        inputs = {"infrared": "List Int"}
+
+        def start(self, now):
+            return []
+
+        def push(self, name, value, now):
+            turn = max(value[2], value[3]) > 300
+            return [("motors", {"left": -2 if turn else 2, "right": 2})]
+
+        def next_due(self):
+            return None
+
+        def fire_due(self, now):
+            return []
+
+    (src,) = robot_sources_from_args(["--tcpip", f"127.0.0.1:{port}", "--poll", poll], [None])
+    program = WallAvoider()
+    t0 = cpu()
+    summary = Engine(program, [src], WallClock()).run(seconds)
+    t1 = cpu()
+    stats = src.stats.as_dict()
+    return {"run_cpu_s": t1 - t0, "import_cpu_s": t0 - t_imports, "events": summary.events,
+            "sent": stats["sent"], "errors": stats["errors"], **memory(),
+            "modules": sorted(m for m in ("lark", "networkx", "typer", "pymunk", "pydantic",
+                                          "yaml", "serial") if m in sys.modules)}
+
+
+def child_baseline(port: int, seconds: float) -> dict:
+    s = socket.create_connection(("127.0.0.1", port))
+    s.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+    t0, start, events, sent, last = cpu(), time.monotonic(), 0, 0, None
+    next_poll = start
+    while time.monotonic() - start < seconds:
+        time.sleep(max(0.0, next_poll - time.monotonic()))
+        next_poll += 0.025
+        s.sendall(b"N\n")
+        sent += 1
+        buf = b""
+        while not buf.endswith(b"\n"):
+            buf += s.recv(4096)
+        v = [int(x) for x in buf.split(b"\r")[0].split(b",")[1:]]
+        events += 1
+        m = (-2 if max(v[2], v[3]) > 300 else 2, 2)
+        if m != last:
+            s.sendall(b"D,%d,%d\n" % m)
+            last, sent = m, sent + 1
+            while not s.recv(64).endswith(b"\n"):
+                pass
+    return {"run_cpu_s": cpu() - t0, "events": events, "sent": sent, **memory()}
+
+
+def main() -> None:
+    if len(sys.argv) > 1 and sys.argv[1] == "--child":
+        mode, port, seconds = sys.argv[2], int(sys.argv[3]), float(sys.argv[4])
+        if mode == "baseline":
+            print(json.dumps(child_baseline(port, seconds)))
+        else:
+            print(json.dumps(child_scarab(port, seconds, "25" if mode == "scarab-poll" else "0")))
+        return
+    seconds = float(sys.argv[1]) if len(sys.argv) > 1 else 30.0
+    script = str(ROOT / "bench" / "khepera_fakerobot.py")
+    fakes = [subprocess.Popen([sys.executable, script, *extra], stdin=subprocess.PIPE,
+                              stdout=subprocess.PIPE, text=True) for extra in ([], ["25"])]
+    try:
+        polled, pushing = (f.stdout.readline().strip() for f in fakes)
+        ports = {"scarab-poll": polled, "scarab-push": pushing, "baseline": polled}
+        kids = {m: subprocess.Popen([sys.executable, __file__, "--child", m, port, str(seconds)],
+                                    stdout=subprocess.PIPE, text=True)
+                for m, port in ports.items()}
+        res = {m: json.loads(p.communicate()[0]) for m, p in kids.items()}
+    finally:
+        for f in fakes:
+            f.stdin.close()
+            f.wait(5)
+    bare = subprocess.run([sys.executable, "-c", "import sys; sys.path.insert(0, %r); "
+                           "from khepera_footprint import memory; print(memory())"
+                           % str(ROOT / "bench")], capture_output=True, text=True).stdout
+    print(f"machine: {platform.machine()} python {platform.python_version()} "
+          f"{platform.system()} {platform.release()}; run of {seconds:g} s at 40 readings/s")
+    for m, r in res.items():
+        print(f"{m:11s}: cpu {r['run_cpu_s'] * 1000:.0f} ms over the run, readings {r['events']}, "
+              f"commands sent {r['sent']}, RSS {r['VmRSS']:.1f} MB (peak {r['VmHWM']:.1f}), "
+              f"virtual {r['VmSize']:.0f} MB")
+    s = res["scarab-poll"]
+    print(f"scarab imports: cpu {s['import_cpu_s'] * 1000:.0f} ms; modules loaded: "
+          f"{', '.join(s['modules'])}; link errors {s['errors']}")
+    print(f"interpreter alone: {bare.strip()}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,199 @@
+"""The Khepera II ASCII protocol: commands, replies and a bounded line splitter.
+
+A command is one line (``D,2,-2``); the robot answers with one line that starts with
+the command's letter in lower case (``d``), values after commas (report 3.1.3, FACTS.md).
+Replies are matched to commands by that echoed letter (report 3.3), so this module
+only has to say which letter a line answers and what its values are.  Nothing here
+does I/O or reads a clock: the link (``link.py``) owns both.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+#: Reply letter -> number of integer values it carries (None: any number).  Letters
+#: missing here are not replies the robot sends; such lines count as garbage.
+REPLY_ARITY: dict[str, int | None] = {
+    "b": 2,  # versions, floats ("5.02"): kept as text
+    "c": 0, "d": 0, "f": 0, "g": 0, "j": 0, "a": 0, "l": 0, "p": 0, "w": 0,
+    "e": 2, "h": 2,
+    "k": 6,
+    "n": 8, "o": 8,
+    "i": 1, "r": 1,
+    "t": None,  # turret replies carry turret-specific values
+}
+
+#: Sensor command letter -> the input signal it feeds (``H`` feeds two).
+SENSOR_COMMANDS: dict[str, tuple[str, ...]] = {
+    "N": ("infrared",),
+    "O": ("light",),
+    "H": ("wheels", "wheels_mm"),
+    "E": ("speed",),
+    "K": ("status",),
+}
+
+EOL = {"lf": b"\n", "cr": b"\r", "crlf": b"\r\n"}
+
+
+class ProtocolError(ValueError):
+    """A command that cannot be encoded (bad argument)."""
+
+
+def encode(letter: str, *args: int | str, eol: bytes = b"\n") -> bytes:
+    """One command line, e.g. ``encode("D", 2, -2)`` -> ``b"D,2,-2\\n"``.
+
+    Args:
+        letter: the upper-case command letter.
+        args: integer arguments (or text for the turret command).
+        eol: the line ending (the robot accepts CR or LF).
+    """
+    if len(letter) != 1 or not ("A" <= letter <= "Z"):
+        raise ProtocolError(f"command letter must be one upper-case letter, not {letter!r}")
+    parts = [letter]
+    for a in args:
+        if isinstance(a, bool) or not isinstance(a, (int, str)):
+            raise ProtocolError(f"command {letter}: argument {a!r} is not an integer")
+        text = str(a)
+        if "," in text or "\n" in text or "\r" in text:
+            raise ProtocolError(f"command {letter}: argument {a!r} contains a separator")
+        parts.append(text)
+    return ",".join(parts).encode("ascii") + eol
+
+
+def set_speed(left: int, right: int, eol: bytes = b"\n") -> bytes:
+    """``D,l,r``: set the wheel speeds (speed units, 8 mm/s each)."""
+    return encode("D", left, right, eol=eol)
+
+
+def set_position(left: int = 0, right: int = 0, eol: bytes = b"\n") -> bytes:
+    """``G,l,r``: set the position counters (``G,0,0`` resets them)."""
+    return encode("G", left, right, eol=eol)
+
+
+def set_led(n: int, action: int, eol: bytes = b"\n") -> bytes:
+    """``L,n,a``: LED n (0 or 1); action 0 off, 1 on, 2 toggle."""
+    if n not in (0, 1) or action not in (0, 1, 2):
+        raise ProtocolError(f"LED command needs n in 0..1 and action in 0..2, not {n},{action}")
+    return encode("L", n, action, eol=eol)
+
+
+def request(letter: str, eol: bytes = b"\n") -> bytes:
+    """A command without arguments: ``N``, ``O``, ``H``, ``E``, ``K``, ``B``."""
+    return encode(letter, eol=eol)
+
+
+@dataclass(frozen=True)
+class Reply:
+    """A parsed reply line: ``letter`` answers the command ``letter.upper()``."""
+
+    letter: str
+    values: tuple = ()
+
+
+@dataclass(frozen=True)
+class ErrorReply:
+    """``z,Protocol error``: the robot rejected a command it could not parse."""
+
+    message: str
+
+
+def parse_reply(line: str) -> Reply | ErrorReply | None:
+    """Parse one line without its ending; None when it is not a valid reply.
+
+    Banner text, echoes of our own commands and corrupted lines all give None: the
+    caller counts them, it never has to catch anything.
+    """
+    if not line or not ("a" <= line[0] <= "z"):
+        return None
+    if len(line) > 1 and line[1] != ",":
+        return None
+    letter = line[0]
+    if letter == "z":
+        return ErrorReply(line[2:].strip())
+    arity = REPLY_ARITY.get(letter, -1)
+    if arity == -1:
+        return None
+    fields = line[2:].split(",") if len(line) > 1 else []
+    if arity is not None and len(fields) != arity:
+        return None
+    if letter in ("b", "t"):
+        return Reply(letter, tuple(f.strip() for f in fields))
+    try:
+        return Reply(letter, tuple(int(f) for f in fields))
+    except ValueError:
+        return None
+
+
+@dataclass
+class SplitterStats:
+    """What the splitter saw, for link health and tests."""
+
+    lines: int = 0
+    blank: int = 0
+    overflow: int = 0
+    bytes: int = 0
+
+
+@dataclass
+class LineSplitter:
+    """Cuts a byte stream into lines ending in ``\\r\\n``, ``\\n`` or ``\\r``.
+
+    Memory is bounded: a line longer than ``max_line`` bytes is dropped (counted in
+    ``stats.overflow``) and everything up to the next line ending is discarded, so a
+    megabyte without a newline never grows the buffer past ``max_line``.
+    """
+
+    max_line: int = 512
+    stats: SplitterStats = field(default_factory=SplitterStats)
+    _buf: bytes = b""
+    _discarding: bool = False
+    _cr_pending: bool = False
+
+    def feed(self, data: bytes) -> list[str]:
+        """Add bytes; return the complete non-blank lines, decoded as ASCII."""
+        if not data:
+            return []
+        self.stats.bytes += len(data)
+        if self._cr_pending:
+            # a "\r" ended the previous chunk: a "\n" right after it is the same ending
+            self._cr_pending = False
+            if data[:1] == b"\n":
+                data = data[1:]
+        if data[-1:] == b"\r":
+            self._cr_pending = True
+        if b"\r" in data:
+            data = data.replace(b"\r\n", b"\n").replace(b"\r", b"\n")
+        pieces = (self._buf + data).split(b"\n") if self._buf else data.split(b"\n")
+        rest = pieces.pop()
+        out: list[str] = []
+        for raw in pieces:
+            if self._discarding:
+                self._discarding = False  # the tail of an over-long line
+                continue
+            if not raw:
+                self.stats.blank += 1
+                continue
+            if len(raw) > self.max_line:
+                self.stats.overflow += 1
+                continue
+            self.stats.lines += 1
+            out.append(raw.decode("ascii", "replace"))
+        if len(rest) > self.max_line:
+            if not self._discarding:
+                self.stats.overflow += 1
+            self._discarding = True
+            rest = b""
+        self._buf = rest
+        return out
+
+    def reset(self) -> int:
+        """Forget an unfinished line (the link was reopened); return its length in bytes."""
+        dropped = len(self._buf)
+        self._buf = b""
+        self._discarding = False
+        self._cr_pending = False
+        return dropped
+
+    @property
+    def buffered(self) -> int:
+        """Bytes held for an unfinished line."""
+        return len(self._buf)

@@ -1,0 +1,144 @@
+"""A byte pipe to the robot over pyserial's ``serial_for_url``.
+
+One option covers a device path (``/dev/ttyUSB0``, 9600 baud 8N2 unless told
+otherwise), ``socket://host:port`` (a simulator or a robot behind a TCP bridge),
+``rfc2217://host:port`` and ``loop://``.  Reads wait on the port's file descriptor
+when it has one, so a reply is taken as soon as its bytes arrive and in one piece.
+"""
+from __future__ import annotations
+
+import os
+import re
+import select
+import socket
+
+import serial
+
+_HOST_PORT = re.compile(r"^(?P<host>[A-Za-z0-9_.\-]+|\[[0-9A-Fa-f:]+\]):(?P<port>\d{1,5})$")
+
+
+class LinkError(OSError):
+    """The port cannot be opened, read or written."""
+
+
+def tcp_url(host_port: str) -> str:
+    """``127.0.0.1:10020`` -> ``socket://127.0.0.1:10020``; ValueError when malformed."""
+    m = _HOST_PORT.match(host_port)
+    if m is None or not 0 < int(m.group("port")) < 65536:
+        raise ValueError(f"expected HOST:PORT with a port in 1..65535, got {host_port!r}")
+    return f"socket://{host_port}"
+
+
+def port_url(text: str) -> str:
+    """A URL for ``serial_for_url`` from a URL, a HOST:PORT or a device path."""
+    if "://" in text:
+        return text
+    if _HOST_PORT.match(text) and not text.startswith("/"):
+        return tcp_url(text)
+    return text
+
+
+class Transport:
+    """An open port: ``read_some`` and ``write`` raise LinkError, never SerialException.
+
+    Args:
+        url: anything ``serial_for_url`` accepts.
+        baud, bytesize, parity, stopbits: line settings (ignored by sockets).
+        write_timeout: seconds a write may block before the link counts as broken.
+    """
+
+    def __init__(
+        self,
+        url: str,
+        baud: int = 9600,
+        bytesize: int = 8,
+        parity: str = "N",
+        stopbits: float = 2,
+        write_timeout: float = 1.0,
+    ) -> None:
+        self.url = url
+        try:
+            port = serial.serial_for_url(url, do_not_open=True)
+            port.baudrate = baud
+            port.bytesize = bytesize
+            port.parity = parity
+            port.stopbits = stopbits
+            port.xonxoff = False
+            port.rtscts = False
+            port.timeout = 0
+            port.write_timeout = write_timeout
+            port.open()
+        except (serial.SerialException, OSError, ValueError) as exc:
+            raise LinkError(f"cannot open {url}: {exc}") from None
+        self._port = port
+        try:
+            self._fd: int | None = port.fileno()
+        except (AttributeError, NotImplementedError, serial.SerialException, OSError):
+            self._fd = None  # loop://, rfc2217:// have no descriptor to wait on
+
+    def read_some(self, wait: float) -> bytes:
+        """The bytes available within ``wait`` seconds (b"" when none came)."""
+        fd = self._fd
+        try:
+            if fd is not None:
+                # one select and one read, straight on the descriptor pyserial opened:
+                # its own read() costs three more system calls per reply
+                ready, _, _ = select.select([fd], [], [], max(wait, 0.0))
+                if not ready:
+                    return b""
+                try:
+                    data = os.read(fd, 4096)
+                except BlockingIOError:
+                    return b""
+                if not data:
+                    raise LinkError(f"read from {self.url} failed: the other end closed")
+                return data
+            port = self._port
+            port.timeout = max(wait, 0.0)
+            data = port.read(1)
+            if data:
+                port.timeout = 0
+                more = port.in_waiting
+                if more:
+                    data += port.read(more)
+            return data
+        except (serial.SerialException, OSError, ValueError, TypeError) as exc:
+            if isinstance(exc, LinkError):
+                raise
+            # TypeError/ValueError: pyserial internals after a concurrent close
+            raise LinkError(f"read from {self.url} failed: {exc}") from None
+
+    def write(self, data: bytes) -> None:
+        """Send ``data`` completely or raise LinkError."""
+        try:
+            if self._fd is not None:
+                try:
+                    n = os.write(self._fd, data)
+                except BlockingIOError:
+                    n = 0
+                if n == len(data):
+                    return
+                data = data[n:]  # the kernel buffer is full: let pyserial wait for room
+            self._port.write(data)
+        except (serial.SerialException, OSError, ValueError, TypeError) as exc:
+            raise LinkError(f"write to {self.url} failed: {exc}") from None
+
+    def close(self) -> None:
+        """Close the port; errors on close are of no use to anyone and are dropped."""
+        port = self._port
+        sock = getattr(port, "_socket", None)
+        if sock is not None and port.is_open:
+            # pyserial's socket close sleeps 0.3 s "for quick reconnects": at the end of
+            # a run, after D,0,0 went out, that is only a delay before the program exits
+            try:
+                sock.shutdown(socket.SHUT_RDWR)
+            except OSError:
+                pass
+            sock.close()
+            port._socket = None
+            port.is_open = False
+            return
+        try:
+            port.close()
+        except Exception:  # noqa: BLE001 - a dying port may raise anything here
+            pass
