@@ -27,18 +27,8 @@ from ..runtime.source import Bus, Source
 from . import protocol as p
 from .config import RobotConfig
 from .transport import LinkError, Transport
+from ..runtime.robot_io import INPUT_TYPES
 
-#: Input signals and their Scarab types (docs/robot-io.md).
-INPUT_TYPES: dict[str, str] = {
-    "infrared": "List Int",
-    "light": "List Int",
-    "wheels": "{left: Int, right: Int}",
-    "wheels_mm": "{left: Float, right: Float}",
-    "speed": "{left: Int, right: Int}",
-    "status": "{left_target: Int, left_mode: Int, left_error: Int, "
-    "right_target: Int, right_mode: Int, right_error: Int}",
-    "link": "{connected: Bool, latency_ms: Float, errors: Int}",
-}
 _STATUS_KEYS = ("left_target", "left_mode", "left_error", "right_target", "right_mode", "right_error")
 
 

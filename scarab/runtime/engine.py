@@ -207,14 +207,8 @@ class Engine:
                 self._last_t = max(self._last_t, duration)
                 return "duration"
             t, idx = nxt
-            t = max(t, self._last_t)
-            self.clock.wait_until(t)
-            self._last_t = t
-            if idx >= 0:
-                for name, value in self.sources[idx].fire(t):
-                    self._input(t, name, value)
-            else:
-                self._dispatch(t, self.program.fire_due(t))
+            self.clock.wait_until(max(t, self._last_t))
+            self._run_scheduled(t, idx)
 
     def _take_posted(self, deadline: float | None) -> bool:
         """Wait for a posted event until ``deadline``; run it and return True if one came."""

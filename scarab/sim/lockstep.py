@@ -16,18 +16,8 @@ from .errors import WorldError
 from .physics import RobotTruth, SimRobot, Simulation
 from .rays import RobotSensors
 from .world import World
+from ..runtime.robot_io import INPUT_TYPES
 
-#: The inputs every robot backend offers (docs/robot-io.md), in refresh order.
-INPUT_TYPES: dict[str, str] = {
-    "link": "{connected: Bool, latency_ms: Float, errors: Int}",
-    "infrared": "List Int",
-    "light": "List Int",
-    "wheels": "{left: Int, right: Int}",
-    "wheels_mm": "{left: Float, right: Float}",
-    "speed": "{left: Int, right: Int}",
-    "status": "{left_target: Int, left_mode: Int, left_error: Int, "
-              "right_target: Int, right_mode: Int, right_error: Int}",
-}
 
 
 def motion_status(robot: SimRobot) -> dict[str, int]:
