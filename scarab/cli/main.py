@@ -178,6 +178,9 @@ def replay(log: str, check_outputs: bool = typer.Option(False, "--check", help="
 
 
 def _mount_sim() -> None:
+    # the simulator's commands load pymunk: only `scarab sim` and the help need them
+    if len(sys.argv) > 1 and sys.argv[1] not in ("sim", "--help", "-h") and os.path.basename(sys.argv[0]) in ("scarab", "__main__.py"):
+        return
     try:
         from ..sim.cli import app as sim_app
     except ImportError:

@@ -39,8 +39,10 @@ class ParseError(Exception):
 @lru_cache(maxsize=1)
 def _parser() -> Lark:
     text = resources.files(__package__).joinpath("grammar.lark").read_text()
+    # cache=True keeps the built LALR tables in the temp directory (keyed by grammar and
+    # lark version): building them is most of `scarab check`'s start-up otherwise
     return Lark(text, parser="lalr", start=["start", "type_start"], propagate_positions=True,
-                maybe_placeholders=True)
+                maybe_placeholders=True, cache=True)
 
 
 def _pos(meta) -> dict:
