@@ -100,20 +100,7 @@ class _Expr:
                 parts += self.pat_bind(pat, self(val))
             return f"({', '.join(parts)}, {self(e[2])})[-1]"
         if op == "lambda":
-            names, binds = [], []
-            for pat in e[1]:
-                if pat[0] == "var":
-                    _check(bool(_LOCAL.match(pat[1])), "lambda parameter")
-                    names.append(pat[1])
-                else:
-                    t = f"t{self.tmp}"
-                    self.tmp += 1
-                    names.append(t)
-                    if pat[0] == "ptuple":
-                        for i, sub in enumerate(pat[1]):
-                            binds += self.pat_bind(sub, f"{t}[{i}]")
-                    else:
-                        _check(pat[0] == "wild", "lambda parameter")
+            names, binds = self.params(e[1], "lambda parameter")
             body = self(e[2])
             if binds:
                 body = f"({', '.join(binds)}, {body})[-1]"
@@ -134,6 +121,25 @@ class _Expr:
         if op == "list":
             return "[" + ", ".join(self(i) for i in e[1]) + "]"
         raise PlanError(f"invalid plan: unknown expression form {op!r}")
+
+    def params(self, pats: list, what: str) -> tuple[list[str], list[str]]:
+        """Parameter names for ``pats``, and the walrus bindings that unpack tuple patterns."""
+        names: list[str] = []
+        binds: list[str] = []
+        for pat in pats:
+            if pat[0] == "var":
+                _check(bool(_LOCAL.match(pat[1])), what)
+                names.append(pat[1])
+                continue
+            t = f"t{self.tmp}"
+            self.tmp += 1
+            names.append(t)
+            if pat[0] == "ptuple":
+                for i, sub in enumerate(pat[1]):
+                    binds += self.pat_bind(sub, f"{t}[{i}]")
+            else:
+                _check(pat[0] == "wild", what)
+        return names, binds
 
     def key(self, k) -> str:
         _check(isinstance(k, str) and bool(_FIELD.match(k)), "field name")
@@ -179,18 +185,7 @@ def generate(plan: dict) -> str:
     w.lines = body
     # user functions
     for i, f in enumerate(plan["functions"]):
-        names, binds = [], []
-        for pat in f["params"]:
-            if pat[0] == "var":
-                _check(bool(_LOCAL.match(pat[1])), "function parameter")
-                names.append(pat[1])
-            else:
-                t = f"t{E.tmp}"
-                E.tmp += 1
-                names.append(t)
-                if pat[0] == "ptuple":
-                    for j, sub in enumerate(pat[1]):
-                        binds += E.pat_bind(sub, f"{t}[{j}]")
+        names, binds = E.params(f["params"], "function parameter")
         w(f"def u{i}({', '.join(names)}):")
         w.depth += 1
         for b in binds:
