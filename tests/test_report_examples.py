@@ -192,28 +192,23 @@ def test_stuck_and_stuck_recently(run_spec):
     assert at(15.3, "stuck_recently") is False  # the last stuck value left the window at 12.1 + 3 s
 
 
+SYNC = """
+    name: sync
+    inputs:
+      outgoing: {type: String, init: '""'}
+      incoming: {type: String, init: '""'}
+    signals:
+      paired: {sync: [outgoing, incoming]}
+    outputs: {paired: paired}
+"""
+
+
 def test_sync_signals_table(run_spec):
     # report 2.4, with FACTS.md erratum 4: the robot's second reply is "7,8,9"
-    out, program = run_spec("""
-        name: sync
-        inputs:
-          outgoing: {type: String, init: '""'}
-          incoming: {type: String, init: '""'}
-        signals:
-          paired: {sync: [outgoing, incoming]}
-        outputs: {paired: paired}
-    """, [(1, "outgoing", "read-ir"), (2, "outgoing", "read-light"), (3, "incoming", "1,2,3"), (4, "incoming", "7,8,9")])
+    out, program = run_spec(SYNC, [(1, "outgoing", "read-ir"), (2, "outgoing", "read-light"), (3, "incoming", "1,2,3"), (4, "incoming", "7,8,9")])
     assert out == [(3.0, "paired", ("read-ir", "1,2,3")), (4.0, "paired", ("read-light", "7,8,9"))]
 
 
 def test_sync_starts_from_the_defaults(run_spec):
-    out, program = run_spec("""
-        name: sync0
-        inputs:
-          outgoing: {type: String, init: '""'}
-          incoming: {type: String, init: '""'}
-        signals:
-          paired: {sync: [outgoing, incoming]}
-        outputs: {paired: paired}
-    """, [])
+    out, program = run_spec(SYNC, [])
     assert program.value("paired") == ("", "")

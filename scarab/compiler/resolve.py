@@ -182,7 +182,7 @@ class Resolver:
                                "only Just(x) takes an argument; tags are plain values")
                 n.args = [self.expr(a, scope, ctx, d) for a in n.args]
                 return n
-            n.fn = self.expr(n.fn, scope, ctx, d, ) if not isinstance(n.fn, A.Name) else self.name(n.fn, scope, ctx, d, call_arity=len(n.args))
+            n.fn = self.expr(n.fn, scope, ctx, d)
             n.args = [self.expr(a, scope, ctx, d) for a in n.args]
             return n
         for attr in ("obj", "index", "lo", "hi", "cond", "then", "other", "left", "right", "operand", "base"):
@@ -233,10 +233,7 @@ class Resolver:
         name = A.Name(text, line=cur.line, col=cur.col, end_line=n.end_line, end_col=n.end_col, file=n.file)
         return name, entry, chain[used:] if entry[0] != "error" else []
 
-    def name(self, n: A.Name, scope: Scope, ctx: _Ctx, d: Deps, entry=None, call_arity: int | None = None) -> A.Node:
-        return self._name(n, scope, ctx, d, entry, call_arity)
-
-    def _name(self, n: A.Name, scope: Scope, ctx: _Ctx, d: Deps, entry, call_arity) -> A.Node:
+    def name(self, n: A.Name, scope: Scope, ctx: _Ctx, d: Deps, entry=None) -> A.Node:
         if entry is None:
             if n.id in ctx.locals:
                 n.ref = ("local", ctx.locals[n.id])
