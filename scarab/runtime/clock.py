@@ -24,6 +24,9 @@ class Clock(Protocol):
     def wait_until(self, t: float, wake: threading.Event | None = None) -> None:
         """Block until ``now() >= t`` or until ``wake`` is set, whichever comes first."""
 
+    def seconds_until(self, t: float) -> float:
+        """Real seconds from now until clock time ``t`` (0 when it has passed)."""
+
 
 class VirtualClock:
     """Exact simulated time: ``wait_until(t)`` returns at once with ``now() == t``."""
@@ -42,7 +45,11 @@ class VirtualClock:
             self._now = float(t)
 
     def wait_until(self, t: float, wake: threading.Event | None = None) -> None:
-        self.advance(t)
+        if t > self._now:
+            self._now = float(t)
+
+    def seconds_until(self, t: float) -> float:
+        return 0.0
 
 
 class WallClock:
@@ -59,6 +66,9 @@ class WallClock:
 
     def now(self) -> float:
         return (self._monotonic() - self._t0) * self.speed
+
+    def seconds_until(self, t: float) -> float:
+        return max((t - self.now()) / self.speed, 0.0)
 
     def wait_until(self, t: float, wake: threading.Event | None = None) -> None:
         while True:

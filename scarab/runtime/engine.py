@@ -17,8 +17,9 @@ always receive their stop command.
 """
 from __future__ import annotations
 
+import os
 import queue
-import threading
+import select
 from dataclasses import dataclass, field
 from typing import Any, Callable, Iterable, Mapping, Protocol, Sequence
 
@@ -35,16 +36,16 @@ class Program(Protocol):
     #: qualified input name -> Scarab type (as text)
     inputs: Mapping[str, str]
 
-    def start(self, now: float) -> list[Output]:
+    def start(self, now: float) -> Sequence[Output]:
         """Run the start tick (constants fire) and return the outputs that fired."""
 
-    def push(self, name: str, value: Any, now: float) -> list[Output]:
+    def push(self, name: str, value: Any, now: float) -> Sequence[Output]:
         """Run one input event and return the outputs that fired, in plan order."""
 
     def next_due(self) -> float | None:
         """When the program's own next timer event is due (None: no timers)."""
 
-    def fire_due(self, now: float) -> list[Output]:
+    def fire_due(self, now: float) -> Sequence[Output]:
         """Run the program's timer events due at ``now``."""
 
 
@@ -78,13 +79,25 @@ class _Bus:
 
     def post(self, name: str, value: Any) -> None:
         self._engine._posted.put((name, value))
-        self._engine._wake.set()
+        self._engine._wake()
 
     def warn(self, source: str, message: str) -> None:
         self._engine.on_warning(source, message)
 
     def stop(self, reason: str) -> None:
         self._engine.request_stop(reason)
+
+    def wake(self) -> None:
+        self._engine._changed = True
+        self._engine._wake()
+
+
+def _handlers(program: Program) -> dict[str, Callable[[Any, float], Sequence[Output]]]:
+    """Input name -> the function running one event of it (``Program.handler`` when offered)."""
+    handler = getattr(program, "handler", None)
+    if handler is not None:
+        return {name: handler(name) for name in program.inputs}
+    return {name: (lambda value, t, name=name: program.push(name, value, t)) for name in program.inputs}
 
 
 class Engine:
@@ -115,9 +128,14 @@ class Engine:
         self.recorder = recorder
         self.on_warning = on_warning or (lambda source, message: None)
         self._posted: queue.SimpleQueue = queue.SimpleQueue()
-        self._wake = threading.Event()
+        self._pipe: tuple[int, int] | None = None  # wakes the select() of a realtime run
+        self._sleeping = False
+        self._changed = False
         self._stop_reason: str | None = None
         self._last_t = 0.0
+        self._due: list[float | None] = []
+        self._receivers: list[Source] = []
+        self._handlers: dict[str, Callable[[Any, float], Sequence[Output]]] = {}
         self.summary = RunSummary(reason="", t_end=0.0)
         realtime = [s.name for s in self.sources if s.realtime]
         if realtime and self.clock.virtual:
@@ -128,31 +146,50 @@ class Engine:
 
     # -- control -----------------------------------------------------------------
     def request_stop(self, reason: str) -> None:
-        """Thread-safe: end the run after the current event."""
+        """Thread-safe (and safe in a signal handler): end the run after the current event."""
         if self._stop_reason is None:
             self._stop_reason = reason
-        self._wake.set()
+        self._wake()
+
+    def _wake(self) -> None:
+        """Interrupt the engine's select(), if it is in one (any thread)."""
+        if self._sleeping and self._pipe is not None:
+            try:
+                os.write(self._pipe[1], b"\0")
+            except OSError:  # the pipe is full: the engine is being woken already
+                pass
 
     def fault(self, fault: RuntimeFault) -> None:
         """Called by the program when an expression fails: make every robot safe."""
         self.summary.faults.append(fault)
         for s in self.sources:
             s.fault(fault.t, f"{fault.location}: {fault.message}")
+        self._changed = True
 
     # -- the loop ----------------------------------------------------------------
     def run(self, duration: float | None = None) -> RunSummary:
         """Run until ``duration`` seconds, until no event can come, or until stopped."""
         opened: list[Source] = []
         reason = "error"
+        realtime = any(s.realtime for s in self.sources)
         try:
+            if realtime:
+                self._pipe = os.pipe()
+                for fd in self._pipe:
+                    os.set_blocking(fd, False)
             bus = _Bus(self)
             wanted_all = set(self.program.inputs)
             for s in self.sources:
                 wanted = frozenset(wanted_all.intersection(s.provides()))
                 s.open(bus, wanted)
                 opened.append(s)
+            # only sources that override deliver() are handed the outputs
+            self._receivers = [s for s in self.sources
+                               if getattr(type(s), "deliver", None) is not Source.deliver]
+            self._due = [s.next_due() for s in self.sources]
+            self._handlers = _handlers(self.program)
             self._dispatch(0.0, self.program.start(0.0))
-            reason = self._loop(duration)
+            reason = self._loop_realtime(duration) if realtime else self._loop_scheduled(duration)
         except KeyboardInterrupt:
             reason = "interrupted"
             raise
@@ -167,85 +204,175 @@ class Engine:
                     s.close(reason)
                 except Exception as exc:  # one failing close must not skip the others
                     self.on_warning(s.name, f"close failed: {exc}")
+            if self._pipe is not None:
+                for fd in self._pipe:
+                    os.close(fd)
+                self._pipe = None
         return self.summary
 
     def _next_scheduled(self) -> tuple[float, int] | None:
         """Earliest (time, index) over sources (index >= 0) and program timers (-1)."""
+        if self._changed:
+            self._changed = False
+            self._due = [s.next_due() for s in self.sources]
         best: tuple[float, int] | None = None
-        for i, s in enumerate(self.sources):
-            t = s.next_due()
+        i = 0
+        for t in self._due:
             if t is not None and (best is None or t < best[0]):
                 best = (t, i)
+            i += 1
         t = self.program.next_due()
         if t is not None and (best is None or t < best[0]):
             best = (t, -1)
         return best
 
-    def _loop(self, duration: float | None) -> str:
-        realtime = any(s.realtime for s in self.sources)
+    def _loop_scheduled(self, duration: float | None) -> str:
+        """The loop without realtime sources: the hot path of simulations and tests.
+
+        The same steps as ``_next_scheduled`` / ``_run_scheduled`` / ``_input``, written
+        out in one function over local names, since it runs once per event.
+        """
+        sources, due, program, summary = self.sources, self._due, self.program, self.summary
+        handlers, recorder, dispatch = self._handlers, self.recorder, self._dispatch
+        wait, program_due = self.clock.wait_until, program.next_due
+        timers = getattr(program, "has_timers", True)
+        last = self._last_t
+        events_run = 0
+        try:
+            while self._stop_reason is None:
+                if self._changed:
+                    self._changed = False
+                    due[:] = [s.next_due() for s in sources]
+                best, idx, i = None, -1, 0
+                for t in due:
+                    if t is not None and (best is None or t < best):
+                        best, idx = t, i
+                    i += 1
+                if timers:
+                    t = program_due()
+                    if t is not None and (best is None or t < best):
+                        best, idx = t, -1
+                if best is None:
+                    return "no more events"
+                if duration is not None and best > duration:
+                    wait(duration)
+                    self._last_t = max(last, duration)
+                    return "duration"
+                t = best if best > last else last
+                wait(t)
+                self._last_t = last = t
+                if idx < 0:
+                    outputs = program.fire_due(t)
+                    if outputs:
+                        dispatch(t, outputs)
+                    continue
+                src = sources[idx]
+                events = src.fire(t)
+                due[idx] = src.next_due()
+                for name, value in events:
+                    events_run += 1
+                    if recorder is not None:
+                        recorder.event(t, name, value)
+                    handler = handlers.get(name)
+                    if handler is not None:
+                        outputs = handler(value, t)
+                        if outputs:
+                            dispatch(t, outputs)
+            return self._stop_reason
+        finally:
+            summary.events += events_run
+
+    def _loop_realtime(self, duration: float | None) -> str:
         while True:
             if self._stop_reason is not None:
                 return self._stop_reason
             nxt = self._next_scheduled()
-            if realtime:
-                deadline = nxt[0] if nxt else None
-                if duration is not None and (deadline is None or deadline > duration):
-                    deadline = duration
-                if self._take_posted(deadline):
-                    continue
-                if self._stop_reason is not None:
-                    return self._stop_reason
-                if nxt is None or (duration is not None and nxt[0] > duration):
-                    if duration is not None and self.clock.now() >= duration:
-                        self._last_t = max(self._last_t, duration)
-                        return "duration"
-                    continue
-            elif nxt is None:
-                return "no more events"
-            elif duration is not None and nxt[0] > duration:
-                self.clock.wait_until(duration)
-                self._last_t = max(self._last_t, duration)
-                return "duration"
-            t, idx = nxt
-            self.clock.wait_until(max(t, self._last_t))
-            self._run_scheduled(t, idx)
+            deadline = nxt[0] if nxt else None
+            if duration is not None and (deadline is None or deadline > duration):
+                deadline = duration
+            if self._take_io(deadline):
+                continue
+            if self._stop_reason is not None:
+                return self._stop_reason
+            nxt = self._next_scheduled()
+            if nxt is None or (duration is not None and nxt[0] > duration):
+                if duration is not None and self.clock.now() >= duration:
+                    self._last_t = max(self._last_t, duration)
+                    return "duration"
+                continue
+            if nxt[0] <= self.clock.now():
+                self._run_scheduled(*nxt)
 
-    def _take_posted(self, deadline: float | None) -> bool:
-        """Wait for a posted event until ``deadline``; run it and return True if one came."""
+    def _take_io(self, deadline: float | None) -> bool:
+        """Wait until ``deadline`` for posted events or readable sources; True if events ran.
+
+        One ``select`` covers every source's descriptors and the engine's wake-up pipe
+        (written by ``bus.post`` from other threads and by ``request_stop``).
+        """
+        clock = self.clock
         while True:
             try:
                 name, value = self._posted.get_nowait()
             except queue.Empty:
                 pass
             else:
-                t = max(self.clock.now(), self._last_t)
-                if deadline is not None and t > deadline:
-                    t = max(deadline, self._last_t)
-                # scheduled events due before this one run first, so order = time order
-                nxt = self._next_scheduled()
-                while nxt is not None and nxt[0] <= t:
-                    self._run_scheduled(*nxt)
-                    nxt = self._next_scheduled()
-                self._last_t = t
-                self._input(t, name, value)
+                self._run_input(name, value, deadline)
                 return True
-            if self._stop_reason is not None:
+            if self._stop_reason is not None or self._changed:
                 return False
-            if deadline is not None and self.clock.now() >= deadline:
+            if deadline is not None and clock.now() >= deadline:
                 return False
-            self._wake.clear()
-            if not self._posted.empty():
-                continue
-            if deadline is None:
-                self._wake.wait(0.05)
-            else:
-                self.clock.wait_until(deadline, self._wake)
+            owners: dict[int, int] = {}
+            for i, s in enumerate(self.sources):
+                for fd in s.waitables():
+                    owners[fd] = i
+            wake = self._pipe[0]
+            timeout = 1.0 if deadline is None else min(clock.seconds_until(deadline), 1.0)
+            self._sleeping = True
+            try:
+                if not self._posted.empty() or self._stop_reason is not None:
+                    continue
+                ready, _, _ = select.select([wake, *owners], [], [], timeout)
+            finally:
+                self._sleeping = False
+            ran = False
+            for fd in ready:
+                if fd == wake:
+                    try:
+                        os.read(wake, 4096)
+                    except BlockingIOError:
+                        pass
+                    continue
+                i = owners[fd]
+                events = self.sources[i].ready(fd, clock.now())
+                self._due[i] = self.sources[i].next_due()
+                for name, value in events:
+                    self._run_input(name, value, deadline)
+                    ran = True
+            if ran:
+                return True
+
+    def _run_input(self, name: str, value: Any, deadline: float | None) -> None:
+        """Stamp an event from the outside world with the clock's time and run it."""
+        t = max(self.clock.now(), self._last_t)
+        if deadline is not None and t > deadline:
+            t = max(deadline, self._last_t)
+        # scheduled events due before this one run first, so order = time order
+        nxt = self._next_scheduled()
+        while nxt is not None and nxt[0] <= t:
+            self._run_scheduled(*nxt)
+            nxt = self._next_scheduled()
+        self._last_t = t
+        self._input(t, name, value)
 
     def _run_scheduled(self, t: float, idx: int) -> None:
         t = max(t, self._last_t)
         self._last_t = t
         if idx >= 0:
-            for name, value in self.sources[idx].fire(t):
+            src = self.sources[idx]
+            events = src.fire(t)
+            self._due[idx] = src.next_due()
+            for name, value in events:
                 self._input(t, name, value)
         else:
             self._dispatch(t, self.program.fire_due(t))
@@ -254,16 +381,19 @@ class Engine:
         self.summary.events += 1
         if self.recorder is not None:
             self.recorder.event(t, name, value)
-        if name in self.program.inputs:
-            self._dispatch(t, self.program.push(name, value, t))
+        handler = self._handlers.get(name)
+        if handler is not None:
+            self._dispatch(t, handler(value, t))
 
-    def _dispatch(self, t: float, outputs: list[Output]) -> None:
+    def _dispatch(self, t: float, outputs: Sequence[Output]) -> None:
         if not outputs:
             return
         self.summary.outputs += len(outputs)
         for sink in self.sinks:
             for name, value in outputs:
                 sink(t, name, value)
-        fired = dict(outputs)
-        for s in self.sources:
-            s.deliver(t, fired)
+        if self._receivers:
+            fired = dict(outputs)
+            for s in self._receivers:
+                s.deliver(t, fired)
+            self._changed = True

@@ -47,14 +47,14 @@ class ScriptedSource(Source):
         return self.events[self._pos][0] if self._pos < len(self.events) else None
 
     def fire(self, now: float):
-        out = []
-        ev = self.events
         # one event per call keeps inputs strictly one at a time, in file order
-        if self._pos < len(ev) and ev[self._pos][0] <= now:
-            _, _, n, v = ev[self._pos]
-            self._pos += 1
-            out.append((n, v))
-        return out
+        pos = self._pos
+        if pos < len(self.events):
+            t, _, n, v = self.events[pos]
+            if t <= now:
+                self._pos = pos + 1
+                return ((n, v),)
+        return ()
 
 
 def read_events(path: str, input_types: Mapping[str, str]) -> list[tuple[float, str, Any]]:

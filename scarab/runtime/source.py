@@ -10,24 +10,35 @@ There are two ways to produce events, and a source may use both:
   due; the engine advances its clock to that time and calls ``fire(now)``.  The
   lockstep simulator and scripted inputs work this way, so runs on a virtual clock
   are exact and as fast as the CPU allows.
+* **ready** (I/O, single-threaded): ``waitables()`` names the file descriptors the
+  engine should watch; when one is readable the engine's own thread calls
+  ``ready(fd, now)``, which reads what is there and returns the input events.  The
+  engine waits on all of them, and on its timers, in one ``select``, so a robot link
+  costs no thread and no thread wake-up per reading.  A robot link on a serial port or
+  a socket works this way; it needs a wall clock (``realtime = True``).
 * **posted** (asynchronous): a thread of the source calls ``bus.post(name, value)``;
   the engine stamps the event with the clock's time when it takes it, never earlier
-  than the last event it processed.  A robot link works this way; it needs a
-  wall clock (``realtime = True``).
+  than the last event it processed.  For sources that have no descriptor to wait on
+  (``loop://``, ``rfc2217://``, a worker computing a plan).
+
+``next_due()`` and ``waitables()`` may change only inside the engine's calls into the
+source (``open``, ``fire``, ``ready``, ``deliver``, ``fault``); a source that changes
+them from a thread of its own calls ``bus.wake()`` afterwards.  The engine relies on
+this to keep from asking every source for its next event at every event.
 
 Input names are *qualified*: ``infrared`` for the default robot, ``r1.infrared`` for a
 robot named ``r1``.  Outputs are delivered with the same qualification (``motors``,
 ``r1.motors``); a source ignores outputs that are not its own.
 
 Lifecycle, always in this order: ``open`` once, then any number of ``next_due`` /
-``fire`` / ``deliver`` calls from the engine's thread, then ``close`` exactly once,
+``fire`` / ``waitables`` / ``ready`` / ``deliver`` calls from the engine's thread, then ``close`` exactly once,
 whatever ended the run (end of duration, Ctrl-C, an exception, a lost link).  A robot
 source must stop its motors in ``close`` and in ``fault``.
 """
 from __future__ import annotations
 
 from abc import ABC
-from typing import Any, Mapping, Protocol
+from typing import Any, Mapping, Protocol, Sequence
 
 from .clock import Clock
 
@@ -47,6 +58,9 @@ class Bus(Protocol):
 
     def stop(self, reason: str) -> None:
         """Ask the engine to end the run (a source that cannot go on)."""
+
+    def wake(self) -> None:
+        """From any thread: make the engine ask again for ``next_due`` and ``waitables``."""
 
 
 class Source(ABC):
@@ -70,6 +84,14 @@ class Source(ABC):
 
     def fire(self, now: float) -> list[Event]:
         """The scheduled events due at ``now`` (``now`` == the last ``next_due()``), in order."""
+        return []
+
+    def waitables(self) -> Sequence[int]:
+        """File descriptors the engine should wait on for this source (none by default)."""
+        return ()
+
+    def ready(self, fd: int, now: float) -> list[Event]:
+        """``fd`` is readable: read without blocking and return the input events, in order."""
         return []
 
     def deliver(self, now: float, outputs: Mapping[str, Any]) -> None:
