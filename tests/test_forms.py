@@ -152,3 +152,83 @@ def test_same_spec_compiles_to_identical_bytes(spec_file):
 
     for path in sorted(glob.glob("specs/*.yaml")):
         assert compile_file(path).to_json() == compile_file(path).to_json(), path
+
+
+# ---- runtime errors on the generated fast path (codegen: inlined operations + explainers) ----
+def test_a_failing_signal_does_not_fire_but_a_sibling_trigger_still_does(run_spec):
+    out, program = run_spec("""
+        name: siblings
+        inputs: {xs: {type: List Int, init: "[0, 0]"}}
+        signals:
+          a: xs[0]
+          b: xs[1]
+          both: a + b
+        outputs: {both: both}
+    """, [(1, "xs", [1, 2]), (2, "xs", [5]), (3, "xs", []), (4, "xs", [10, 20])])
+    # expect: at t=2 b fails and keeps 2, a fires: both = 5 + 2; at t=3 both fail: nothing fires
+    assert out == [(1.0, "both", 3), (2.0, "both", 7), (4.0, "both", 30)]
+    assert [(f.t, f.node, f.message) for f in program.faults] == [
+        (2.0, "b", "index 1 is out of range for a list of 1"),
+        (3.0, "a", "index 0 is out of range for a list of 0"),
+        (3.0, "b", "index 1 is out of range for a list of 0"),
+    ]
+    assert program.faults[0].location.endswith("spec.yaml:5:3")
+
+
+def test_a_fold_whose_step_fails_keeps_its_value_and_says_why_in_words(run_spec):
+    out, program = run_spec("""
+        name: roots
+        inputs: {x: Float}
+        signals:
+          acc: {fold: x, init: "0.0", step: "acc + sqrt(x) + acc ^ 2 - acc * acc"}
+          twice: acc * 2.0
+        outputs: {twice: twice}
+    """, [(1, "x", 4.0), (2, "x", -1.0), (3, "x", 9.0)])
+    assert out == [(1.0, "twice", 4.0), (3.0, "twice", 10.0)]
+    (f,) = program.faults
+    # expect: the fast path's math.sqrt failed; the checked form names the number
+    assert (f.t, f.node, f.message) == (2.0, "acc", "sqrt of a negative number (-1.0)")
+    assert program.value("acc") == 5.0
+
+
+def test_an_inlined_function_that_fails_is_explained_by_its_checked_twin(run_spec):
+    out, program = run_spec("""
+        name: third
+        inputs: {xs: List Int}
+        functions:
+          third: \\ys -> ys[2]
+        signals:
+          big: {keep_if: xs, when: third(xs) > 0, init: "[]"}
+          n: len(big)
+        outputs: {n: n}
+    """, [(1, "xs", [0, 0, 1]), (2, "xs", [1]), (3, "xs", [0, 0, 0]), (4, "xs", [1, 1, 1, 1])])
+    # expect: keep_if fires only when its condition holds; a failing condition fires nothing
+    assert out == [(1.0, "n", 3), (4.0, "n", 4)]
+    assert [(f.t, f.node, f.message) for f in program.faults] == [
+        (2.0, "big", "index 2 is out of range for a list of 1")]
+
+
+def test_integer_division_modulo_and_powers_fail_as_the_checked_operators_do(run_spec):
+    out, program = run_spec("""
+        name: ops
+        inputs: {a: Int, b: {type: Int, init: "1"}}
+        signals:
+          q: (a // b, a % b, (a + b) ^ 2, b ^ 3, 2 ^ b)
+        outputs: {q: q}
+    """, [(1, "a", 7), (2, "b", 2), (3, "b", 0), (4, "b", -1)])
+    assert out == [(1.0, "q", (7, 0, 64, 1, 2)), (2.0, "q", (3, 1, 81, 8, 4))]
+    assert [(f.t, f.message) for f in program.faults] == [
+        (3.0, "integer division by zero"),
+        (4.0, "an Int raised to a negative power (2^-1); use Floats"),
+    ]
+
+
+def test_a_failure_inside_a_call_s_first_argument_is_caught_at_init(run_spec):
+    # min's first argument fails while the init pass runs (x starts at 0)
+    out, program = run_spec("""
+        name: first-arg
+        inputs: {x: Int}
+        outputs: {m: "min(3 % x, 9)"}
+    """, [(1, "x", 2)])
+    assert out == [(1.0, "m", 1)]
+    assert [(f.t, f.node, f.message) for f in program.faults] == [(0.0, "output:m", "modulo by zero")]

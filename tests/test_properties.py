@@ -31,7 +31,7 @@ PROPS = settings(max_examples=150, deadline=None, derandomize=True, database=Non
                  suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 
 def compile_spec(text: str, name: str = "spec.yaml"):
-    """compile_file on a temporary copy of ``text`` (removed afterwards, unlike compile_text's)."""
+    """compile_file on a temporary copy of ``text``, removed afterwards."""
     with tempfile.TemporaryDirectory() as d:
         path = os.path.join(d, name)
         with open(path, "w", encoding="utf-8") as fh:
@@ -50,7 +50,7 @@ def render(e) -> str:
         return e[1]
     if op == "k":
         return str(e[1]) if e[1] >= 0 else f"(-{-e[1]})"
-    if op in ("+", "-"):
+    if op in ("+", "-", "//", "%"):
         return f"({render(e[1])} {op} {render(e[2])})"
     if op == "*k":
         return f"({render(('k', e[1]))} * {render(e[2])})"
@@ -66,8 +66,17 @@ def render(e) -> str:
     return f"(if {render(e[1])} then {render(e[2])} else {render(e[3])})"
 
 
+class Fault(Exception):
+    """A runtime error in the reference: the signal keeps its value and does not fire."""
+
+
 def ev(e, env):
     op = e[0]
+    if op in ("//", "%"):
+        a, b = ev(e[1], env), ev(e[2], env)
+        if b == 0:
+            raise Fault
+        return a // b if op == "//" else a % b
     if op == "v":
         return env[e[1]]
     if op == "k":
@@ -106,7 +115,7 @@ def exprs(avail: list[str], depth: int = 3):
     cond = st.tuples(st.just("cmp"), st.sampled_from(sorted(CMPS)), sub, sub)
     return st.one_of(
         leaf, leaf,
-        st.tuples(st.sampled_from(["+", "-", "max", "min"]), sub, sub),
+        st.tuples(st.sampled_from(["+", "-", "max", "min", "+", "-", "//", "%"]), sub, sub),
         st.tuples(st.just("*k"), st.integers(-3, 3), sub),
         st.tuples(st.sampled_from(["neg", "abs"]), sub),
         st.tuples(st.just("if"), cond, sub, sub),
@@ -176,13 +185,29 @@ def spec_text(inputs, sigs, outs) -> str:
 
 
 def reference(model, events):
-    """Elm semantics from scratch: per event, walk signals in definition order; return outputs per event."""
+    """Elm semantics from scratch: per event, walk signals in definition order.
+
+    Returns, per event, the outputs that fired, every signal's value, and the signals
+    whose expression failed (docs/semantics.md: such a signal keeps its last value and
+    does not fire; a failing init gives the type's zero).  The event before the first
+    is the init pass.
+    """
     inputs, sigs, outs = model
     env = {n: (0 if init is None else init) for n, init in inputs.items()}
+    failed: set[str] = set()
+
+    def attempt(name, e):
+        try:
+            return True, ev(e, env)
+        except Fault:
+            failed.add(name)
+            return False, None
+
     for s in sigs:
         k, n = s["kind"], s["name"]
         if k == "lift":
-            env[n] = ev(s["expr"], env)
+            ok, v = attempt(n, s["expr"])
+            env[n] = v if ok else 0
         elif k == "fold":
             env[n] = s["init"]
         elif k == "merge":
@@ -193,32 +218,47 @@ def reference(model, events):
             env[n] = env[s["src"]] if s["init"] is None else s["init"]
         else:
             env[n] = env[s["src"]]
+    for o, e in outs.items():
+        attempt(f"output:{o}", e)
+    result = [({}, dict(env), failed)]
     # report 2.2 (last_two_states): until the source's second event, prev is its init
     last = {s["name"]: env[s["name"]] for s in sigs if s["kind"] == "prev"}
-    result = []
     for name, value in events:
         env[name] = value
         fired = {name}
+        failed = set()
         for s in sigs:
             k, n = s["kind"], s["name"]
+            ok = True
             if k == "lift" and names_in(s["expr"]) & fired:
-                env[n] = ev(s["expr"], env)
+                ok, v = attempt(n, s["expr"])
             elif k == "fold" and fired.intersection(s["over"]):
-                env[n] = ev(s["step"], env)
+                ok, v = attempt(n, s["step"])
             elif k == "merge" and fired.intersection(s["over"]):
-                env[n] = env[next(o for o in s["over"] if o in fired)]
+                v = env[next(o for o in s["over"] if o in fired)]
             elif k == "count" and s["src"] in fired:
-                env[n] += 1
+                v = env[n] + 1
             elif k == "prev" and s["src"] in fired:
-                env[n], last[n] = last[n], env[s["src"]]
-            elif k == "keep_if" and s["src"] in fired and ev(s["when"], env):
-                env[n] = env[s["src"]]
+                v, last[n] = last[n], env[s["src"]]
+            elif k == "keep_if" and s["src"] in fired:
+                ok, keep = attempt(n, s["when"])
+                if not (ok and keep):
+                    continue
+                v = env[s["src"]]
             elif k == "drop_repeats" and s["src"] in fired and env[s["src"]] != env[n]:
-                env[n] = env[s["src"]]
+                v = env[s["src"]]
             else:
                 continue
-            fired.add(n)
-        result.append(({o: ev(e, env) for o, e in outs.items() if names_in(e) & fired}, dict(env)))
+            if ok:
+                env[n] = v
+                fired.add(n)
+        got = {}
+        for o, e in outs.items():
+            if names_in(e) & fired:
+                ok, v = attempt(f"output:{o}", e)
+                if ok:
+                    got[o] = v
+        result.append((got, dict(env), failed))
     return result
 
 
@@ -237,15 +277,20 @@ def test_generated_specs_match_the_reference_interpreter(case):
     plan = compile_spec(text)
     prog = plan.instantiate()
     order = [n["output"] for n in plan.ir["nodes"] if n["kind"] == "output"]
-    # expect: nothing fires at start (every signal reads another), then the reference's outputs, in plan order
-    assert prog.start(0.0) == []
     want = reference(model, events)
-    for i, ((name, value), (expected, env)) in enumerate(zip(events, want)):
-        got = prog.push(name, value, 0.1 * (i + 1))
+    # expect: the init pass fails where the reference does, and nothing fires at start
+    assert sorted(f.node for f in prog.faults) == sorted(want[0][2])
+    assert prog.start(0.0) == []
+    for i, ((name, value), (expected, env, failed)) in enumerate(zip(events, want[1:])):
+        t = 0.1 * (i + 1)
+        got = prog.push(name, value, t)
         assert list(got) == sorted(expected.items(), key=lambda kv: order.index(kv[0])), (i, name, value)
         # expect: every signal, observed or not, holds the reference's value
         assert {n: prog.value(n) for n in env} == env, (i, name, value)
-    assert not prog.faults
+        # expect: exactly the signals whose expression failed are reported, in words
+        now = [f for f in prog.faults if f.t == t]
+        assert sorted(f.node for f in now) == sorted(failed), (i, name, value)
+        assert all(f.message in ("integer division by zero", "modulo by zero") for f in now)
 
 
 # ---- replay -------------------------------------------------------------------------

@@ -29,11 +29,71 @@ def _check(cond: bool, what: str) -> None:
         raise PlanError(f"invalid plan: {what}")
 
 
+def _form(e) -> str | None:
+    """The form name of an IR expression, None when it is not one (checked later)."""
+    return e[0] if isinstance(e, list) and e and isinstance(e[0], str) else None
+
+
+def _simple(e) -> bool:
+    """Cheap and pure enough to evaluate twice (inlined min/max, squares)."""
+    op = _form(e)
+    if op in ("lit", "node", "param", "local"):
+        return True
+    if op == "field" and len(e) == 3:
+        return _simple(e[1])
+    if op == "tindex" and len(e) == 3:
+        return _simple(e[1]) and _form(e[2]) == "lit"
+    if op == "call_rt" and e[1] == "index" and isinstance(e[2], list) and len(e[2]) == 2:
+        return _simple(e[2][0]) and _form(e[2][1]) == "lit"
+    return False
+
+
+def _is_const(e, literal_params: list) -> bool:
+    """An expression made of literals only (records, lists and tuples of them)."""
+    op = _form(e)
+    if op in ("lit", "nothing"):
+        return True
+    if op == "param":
+        return isinstance(e[1], int) and 0 <= e[1] < len(literal_params) and literal_params[e[1]] is not None
+    if op == "un" and len(e) == 3 and e[1] == "-":
+        return _form(e[2]) in ("lit", "param") and _is_const(e[2], literal_params)
+    if op == "record" and isinstance(e[1], list):
+        return all(isinstance(kv, list) and len(kv) == 2 and _is_const(kv[1], literal_params) for kv in e[1])
+    if op in ("list", "tuple") and isinstance(e[1], list):
+        return all(_is_const(v, literal_params) for v in e[1])
+    return False
+
+
+class _NotInlined(Exception):
+    pass
+
+
 class _Expr:
+    """Writes IR expressions as Python.
+
+    Two modes.  *Checked* (``fast = False``) calls the guarded runtime functions
+    (``r_index``, ``r_div``...), whose errors say what went wrong in words; the init
+    pass, params, switches and the *explainers* use it.  *Fast* (``fast = True``)
+    writes the operations whose Python form fails exactly when the guarded one does
+    inline (``xs[i]``, ``a / b``, ``x * x`` for ``x ^ 2``, ``math.sqrt``); when such
+    an operation fails, the program runs the node's explainer (the same expression,
+    checked, over the same values: expressions are pure) to get the words.
+    """
+
     def __init__(self, n_nodes: int, n_params: int, n_funcs: int):
         self.n_nodes, self.n_params, self.n_funcs = n_nodes, n_params, n_funcs
         self.rt_used: set[str] = set()
         self.tmp = 0
+        self.fast = False
+        self.loc: dict[int, str] = {}  # node -> Python local holding its value in this event
+        self.param_text: list[str | None] = [None] * n_params  # literal params, written inline
+        self.consts: dict[str, str] = {}  # constant text -> build-level name
+        self.funcs: list[dict] = []  # the plan's user functions, for inlining
+
+    def fresh(self) -> str:
+        t = f"t{self.tmp}"
+        self.tmp += 1
+        return t
 
     def lit(self, v) -> str:
         _check(v is None or isinstance(v, (bool, int, str)) or (isinstance(v, float) and math.isfinite(v)), f"literal {v!r}")
@@ -48,12 +108,23 @@ class _Expr:
         if kind == "wild":
             return []  # pure: nothing to evaluate
         _check(kind == "ptuple", f"pattern {kind!r}")
-        t = f"t{self.tmp}"
-        self.tmp += 1
+        t = self.fresh()
         out = [f"({t} := {src})"]
         for i, sub in enumerate(pat[1]):
             out += self.pat_bind(sub, f"{t}[{i}]")
         return out
+
+    def pat_target(self, pat) -> str:
+        """An assignment target for ``pat``: ``l3``, or ``(l4, (l5, t0))`` to unpack tuples."""
+        kind = pat[0]
+        if kind == "var":
+            _check(bool(_LOCAL.match(pat[1])), f"local {pat[1]!r}")
+            return pat[1]
+        if kind == "wild":
+            return self.fresh()
+        _check(kind == "ptuple" and isinstance(pat[1], list) and pat[1], f"pattern {kind!r}")
+        items = [self.pat_target(sub) for sub in pat[1]]
+        return "(" + ", ".join(items) + ("," if len(items) == 1 else "") + ")"
 
     def __call__(self, e) -> str:
         _check(isinstance(e, list) and e and isinstance(e[0], str), f"expression {e!r}")
@@ -67,22 +138,33 @@ class _Expr:
             return f"r_Just({self(e[1])})"
         if op == "node":
             _check(isinstance(e[1], int) and 0 <= e[1] < self.n_nodes, "node index")
-            return f"V[{e[1]}]"
+            return self.loc.get(e[1]) or f"V[{e[1]}]"
         if op == "param":
             _check(isinstance(e[1], int) and 0 <= e[1] < self.n_params, "param index")
-            return f"K[{e[1]}]"
+            return self.param_text[e[1]] or f"k{e[1]}"
         if op == "func":
             _check(isinstance(e[1], int) and 0 <= e[1] < self.n_funcs, "function index")
-            return f"u{e[1]}"
+            return f"u{e[1]}" if self.fast else f"s_u{e[1]}"
         if op == "local":
             _check(isinstance(e[1], str) and bool(_LOCAL.match(e[1])), "local name")
             return e[1]
         if op == "builtin":
             return self.rt(e[1])
         if op == "call_rt":
+            _check(isinstance(e[2], list), "arguments")
+            if self.fast:
+                inline = self.inline(e[1], e[2])
+                if inline is not None:
+                    return inline
             return f"{self.rt(e[1])}({', '.join(self(a) for a in e[2])})"
         if op == "call":
-            return f"({self(e[1])})({', '.join(self(a) for a in e[2])})"
+            _check(isinstance(e[2], list), "arguments")
+            if self.fast and _form(e[1]) == "func":
+                body = self.inlined(e[1][1], e[2])
+                if body is not None:
+                    return self(body)
+            f = self(e[1]) if _form(e[1]) in ("func", "local") else f"({self(e[1])})"
+            return f"{f}({', '.join(self(a) for a in e[2])})"
         if op == "field":
             _check(isinstance(e[2], str) and bool(_FIELD.match(e[2])), "field name")
             return f"{self(e[1])}[{e[2]!r}]"
@@ -111,6 +193,14 @@ class _Expr:
         if op == "un":
             _check(e[1] in ("-", "not"), f"operator {e[1]!r}")
             return f"({e[1]} {self(e[2])})" if e[1] == "not" else f"(-{self(e[2])})"
+        if op in ("record", "list", "tuple") and _is_const(e, self.param_text):
+            return self.const(self.build(e))
+        if op in ("record", "update", "tuple", "list"):
+            return self.build(e)
+        raise PlanError(f"invalid plan: unknown expression form {op!r}")
+
+    def build(self, e) -> str:
+        op = e[0]
         if op == "record":
             return "{" + ", ".join(f"{self.key(k)}: {self(v)}" for k, v in e[1]) + "}"
         if op == "update":
@@ -118,9 +208,114 @@ class _Expr:
         if op == "tuple":
             items = [self(i) for i in e[1]]
             return "(" + ", ".join(items) + ("," if len(items) == 1 else "") + ")"
-        if op == "list":
-            return "[" + ", ".join(self(i) for i in e[1]) + "]"
-        raise PlanError(f"invalid plan: unknown expression form {op!r}")
+        return "[" + ", ".join(self(i) for i in e[1]) + "]"
+
+    def inlined(self, i, args: list):
+        """The body of user function ``i`` with the arguments in place of its parameters.
+
+        Only for small bodies that bind nothing of their own (no let, no lambda) and
+        arguments cheap to evaluate more than once: the call's frame is then saved.
+        """
+        _check(isinstance(i, int) and 0 <= i < self.n_funcs, "function index")
+        f = self.funcs[i]
+        if len(args) != len(f["params"]) or not all(_simple(a) for a in args):
+            return None
+        subst: dict[str, list] = {}
+
+        def bind(pat, arg) -> None:
+            if pat[0] == "var":
+                subst[pat[1]] = arg
+            elif pat[0] == "ptuple":
+                for n, sub in enumerate(pat[1]):
+                    bind(sub, ["tindex", arg, ["lit", n]])
+
+        for pat, arg in zip(f["params"], args):
+            _check(isinstance(pat, list) and _form(pat) in ("var", "wild", "ptuple"), "function parameter")
+            bind(pat, arg)
+        size = [0]
+
+        def walk(e):
+            if not isinstance(e, list):
+                return e
+            size[0] += 1
+            op = _form(e)
+            if op in ("let", "lambda") or size[0] > 60:
+                raise _NotInlined
+            if op == "local":
+                if e[1] not in subst:
+                    raise _NotInlined
+                return subst[e[1]]
+            return [walk(x) for x in e]
+
+        try:
+            return walk(f["body"])
+        except _NotInlined:
+            return None
+
+    def const(self, text: str) -> str:
+        """A constant record, list or tuple, built once (values are never mutated)."""
+        if text not in self.consts:
+            self.consts[text] = f"c{len(self.consts)}"
+        return self.consts[text]
+
+    def inline(self, name, args: list) -> str | None:
+        """The fast form of a runtime call, or None to call the runtime function."""
+        if name == "index" and len(args) == 2:
+            return f"{self(args[0])}[{self(args[1])}]"
+        if name in ("div", "idiv", "mod") and len(args) == 2:
+            sym = {"div": "/", "idiv": "//", "mod": "%"}[name]
+            return f"({self(args[0])} {sym} {self(args[1])})"
+        if name in ("fpow", "ipow") and len(args) == 2 and _form(args[1]) == "lit":
+            b = args[1][1]
+            if not isinstance(b, bool) and b in (2, 2.0):
+                if _simple(args[0]):
+                    a = self(args[0])
+                    return f"({a} * {a})"
+                t = self.fresh()
+                return f"(({t} := {self(args[0])}) * {t})"
+            if name == "ipow" and isinstance(b, int) and not isinstance(b, bool) and 0 <= b <= 10_000:
+                return f"({self(args[0])} ** {b!r})"
+            return None
+        if name in ("max2", "min2") and len(args) == 2 and _simple(args[0]) and _simple(args[1]):
+            a, b = self(args[0]), self(args[1])
+            # exactly what the builtins return: the first of equals, NaN as they treat it
+            return f"({b} if {b} {'>' if name == 'max2' else '<'} {a} else {a})"
+        if name in ("sqrt", "log") and len(args) == 1:
+            return f"{self.rt('fast_' + name)}({self(args[0])})"
+        return None
+
+    def stmts(self, w: "_Writer", e, target: str | None) -> None:
+        """Write ``e`` as statements assigning its value to ``target`` (None: ``return`` it).
+
+        ``let`` becomes assignments (tuple patterns unpack) and ``if`` an if/elif/else, so
+        nothing is allocated to sequence the bindings.
+        """
+        _check(isinstance(e, list) and e and isinstance(e[0], str), f"expression {e!r}")
+        if e[0] == "let":
+            for pat, val in e[1]:
+                if pat[0] == "wild":
+                    continue  # pure: nothing to evaluate
+                w(f"{self.pat_target(pat)} = {self(val)}")
+            self.stmts(w, e[2], target)
+            return
+        if e[0] == "if":
+            kw = "if"
+            while True:
+                w(f"{kw} {self(e[1])}:")
+                w.depth += 1
+                self.stmts(w, e[2], target)
+                w.depth -= 1
+                e = e[3]
+                if not (isinstance(e, list) and e and e[0] == "if"):
+                    break
+                kw = "elif"
+            w("else:")
+            w.depth += 1
+            self.stmts(w, e, target)
+            w.depth -= 1
+            return
+        text = self(e)
+        w(f"return {text}" if target is None else "pass" if text == target else f"{target} = {text}")
 
     def params(self, pats: list, what: str) -> tuple[list[str], list[str]]:
         """Parameter names for ``pats``, and the walrus bindings that unpack tuple patterns."""
@@ -153,17 +348,15 @@ class _Expr:
 
 def may_raise(e) -> bool:
     """True if evaluating the IR expression can raise (a guarded call, an index, a user call)."""
-    if not isinstance(e, list):
+    if not isinstance(e, list) or not e:
         return False
-    if e and e[0] == "call_rt" and e[1] in RAISING:
+    if not isinstance(e[0], str):  # a list of expressions (arguments, bindings)
+        return any(may_raise(x) for x in e)
+    if e[0] == "call_rt" and e[1] in RAISING:
         return True
-    if e and e[0] == "call":
+    if e[0] == "call":
         return True
     return any(may_raise(x) for x in e[1:] if isinstance(x, list))
-
-
-# ---- whole programs ------------------------------------------------------------
-ALWAYS = {"lift", "output", "fold", "merge", "count", "prev", "sample", "switch", "history"}
 
 
 class _Writer:
@@ -175,48 +368,78 @@ class _Writer:
         self.lines.append("    " * self.depth + text)
 
 
+def _function(w: _Writer, E: _Expr, name: str, f: dict) -> None:
+    names: list[str] = []
+    unpack: list[tuple[str, str]] = []
+    for pat in f["params"]:
+        if pat[0] == "var":
+            _check(bool(_LOCAL.match(pat[1])), "function parameter")
+            names.append(pat[1])
+        else:
+            _check(pat[0] in ("wild", "ptuple"), "function parameter")
+            t = E.fresh()
+            names.append(t)
+            if pat[0] == "ptuple":
+                unpack.append((E.pat_target(pat), t))
+    w(f"def {name}({', '.join(names)}):")
+    w.depth += 1
+    for target, t in unpack:
+        w(f"{target} = {t}")
+    E.stmts(w, f["body"], None)
+    w.depth -= 1
+
+
 def generate(plan: dict) -> str:
-    """The Python source of a plan: a ``build(V, S, K, RT, fault, sched)`` function."""
+    """The Python source of a plan: a ``build(V, S, K, RT, fault, sched, MISSING, state)``
+    function that computes the params and returns ``(init, events, explainers)``."""
     nodes = plan["nodes"]
     _check(isinstance(nodes, list) and all(n.get("id") == i for i, n in enumerate(nodes)), "node ids")
+    _check(isinstance(plan["params"], list) and isinstance(plan["functions"], list), "params and functions")
     E = _Expr(len(nodes), len(plan["params"]), len(plan["functions"]))
+    E.funcs = plan["functions"]
+    for i, p in enumerate(plan["params"]):
+        if _is_const(p["expr"], []) and _form(p["expr"]) in ("lit", "un"):
+            E.param_text[i] = E(p["expr"])
     w = _Writer()
     body: list[str] = []
     w.lines = body
-    # user functions
+    # user functions: the fast form, and its checked twin for the init pass and explainers
     for i, f in enumerate(plan["functions"]):
-        names, binds = E.params(f["params"], "function parameter")
-        w(f"def u{i}({', '.join(names)}):")
-        w.depth += 1
-        for b in binds:
-            w(b)
-        w(f"return {E(f['body'])}")
-        w.depth -= 1
-    # params, in dependency order
-    w("def params():")
-    w.depth += 1
-    w("pass")
+        E.fast = True
+        _function(w, E, f"u{i}", f)
+        E.fast = False
+        _function(w, E, f"s_u{i}", f)
+    # params, in dependency order, as closure variables of the generated functions
     for i, p in enumerate(plan["params"]):
-        w(f"K[{i}] = {E(p['expr'])}")
-    w.depth -= 1
+        if E.param_text[i] is None:
+            w(f"k{i} = {E(p['expr'])}")
+        w(f"K[{i}] = {E(['param', i])}")
     # switches get a helper each
     for n in nodes:
         if n["kind"] == "switch":
             _switch(w, E, n)
     _init(w, E, nodes)
+    explain: dict[int, str] = {}
     events = {}
     for src, reach in sorted(plan["reach"].items(), key=lambda kv: (kv[0] != "start", kv[0])):
-        _check(all(isinstance(r, int) and 0 <= r < len(nodes) for r in reach), "reach")
+        _check(isinstance(reach, list) and all(isinstance(r, int) and 0 <= r < len(nodes) for r in reach), "reach")
         if src == "start":
-            events["start"] = _event(w, E, nodes, None, reach, "ev_start")
+            events["start"] = _event(w, E, nodes, None, reach, "ev_start", explain)
         else:
+            _check(src.isdigit() and int(src) < len(nodes), "reach")
             sid = int(src)
-            events[sid] = _event(w, E, nodes, sid, reach, f"ev_{sid}")
+            events[sid] = _event(w, E, nodes, sid, reach, f"ev_{sid}", explain)
+    for j in sorted(explain):
+        w(f"def why{j}():")
+        w(f"    return {explain[j]}")
     table = ", ".join(f"{k!r}: {v}" for k, v in events.items())
-    w(f"return init, params, {{{table}}}")
+    whys = ", ".join(f"{j!r}: why{j}" for j in sorted(explain))
+    w(f"return init, {{{table}}}, {{{whys}}}")
     head = ["def build(V, S, K, RT, fault, sched, MISSING, state):"]
     for name in sorted(E.rt_used):
         head.append(f"    r_{name} = RT[{name!r}]")
+    for text, name in E.consts.items():
+        head.append(f"    {name} = {text}")
     return "\n".join(head + body) + "\n"
 
 
@@ -240,6 +463,8 @@ def _guard(w: _Writer, e_list: list, lines: list[str], node: int, on_error: list
 
 
 def _init(w: _Writer, E: _Expr, nodes: list[dict]) -> None:
+    """The init pass, checked: runs once, so its errors come in words straight away."""
+    E.fast, E.loc = False, {}
     w("def init(now):")
     w.depth += 1
     w("pass")
@@ -292,6 +517,7 @@ def _init(w: _Writer, E: _Expr, nodes: list[dict]) -> None:
 
 def _switch(w: _Writer, E: _Expr, n: dict) -> None:
     """A helper that advances the stage (a condition counts once seen false) and returns the value."""
+    E.fast, E.loc = False, {}
     i = n["id"]
     ex = n["exprs"]
     stages = int(n["opts"]["stages"])
@@ -325,152 +551,219 @@ def _switch(w: _Writer, E: _Expr, n: dict) -> None:
     w.depth -= 1
 
 
-def _event(w: _Writer, E: _Expr, nodes: list[dict], src: int | None, reach: list[int], fname: str) -> str:
-    """One event function: update the reachable nodes in plan order, return fired outputs."""
-    reach_set = set(reach)
-    static: set[int] = set()  # nodes that certainly fire in this event
-    flags: set[int] = set()  # nodes whose firing is decided at run time
+def _fires(m) -> str:
+    """Python for "fired" given a firing mask (True: always; an int: some bit of it is clear)."""
+    if m is True:
+        return "True"
+    if m & (m - 1) == 0:  # one bit
+        return f"not bad & {m}"
+    return f"bad & {m} != {m}"
+
+
+def _event(w: _Writer, E: _Expr, nodes: list[dict], src: int | None, reach: list[int], fname: str,
+           explain: dict[int, str]) -> str:
+    """One event function: update the reachable nodes in plan order, return fired outputs.
+
+    Values computed in the event live in Python locals (``v3``) as well as in ``V``;
+    a node that may fail gets a try block whose except reports the fault and reloads
+    the local from ``V``, so the rest of the event reads the node's last value.
+
+    Firing is decided at generation time where it can be.  A node that may not fire
+    (it may fail, or it is a keep_if, drop_repeats or sync) owns one bit of the local
+    ``bad``, set when it does not fire; every other node fires when one of its triggers
+    fired, so its firing is a mask: it fired unless all the bits of the mask are set.
+    On the path where nothing fails, no flag is written.
+    """
+    fire: dict[int, "bool | int"] = {}  # node -> True (fired) or a mask (see above)
+    nbits = 0
     if src is None:
         w(f"def {fname}(now):")
     elif nodes[src]["kind"] == "input":
-        w(f"def {fname}(x, now):")
+        w(f"def {fname}(v{src}, now):")
     else:
         w(f"def {fname}(now):")
     w.depth += 1
-    out: list[str] = []
-    blocks: list[tuple[int, str]] = []
-
-    def fired(j: int) -> str | None:
-        if j in static:
-            return "True"
-        if j in flags:
-            return f"f{j}"
-        return None
-
+    E.loc = {}
+    out: list[tuple[int, str]] = []
     if src is not None:
         k = nodes[src]["kind"]
         if k == "input":
-            w(f"V[{src}] = x")
-            static.add(src)
+            w(f"V[{src}] = v{src}")
         elif k == "every":
-            w(f"V[{src}] = now")
+            w(f"v{src} = V[{src}] = now")
             w(f"sched({src}, now + S[{src}])")
-            static.add(src)
-        elif k == "delay":
-            w(f"r = S[{src}].pop(now)")
-            w("if r is MISSING:")
+        elif k in ("delay", "history"):
+            w(f"v{src} = S[{src}].{'pop' if k == 'delay' else 'expire'}(now)")
+            w(f"if v{src} is MISSING:")
             w("    return ()")
-            w(f"V[{src}] = r")
-            static.add(src)
-        elif k == "history":
-            w(f"r = S[{src}].expire(now)")
-            w("if r is MISSING:")
-            w("    return ()")
-            w(f"V[{src}] = r")
-            static.add(src)
-    pending_flags: list[int] = []
+            w(f"V[{src}] = v{src}")
+        E.loc[src] = f"v{src}"
+        fire[src] = True
     code: list[str] = []
     saved = w.lines
     w.lines = code
     for j in reach:
         n = nodes[j]
         k = n["kind"]
-        trig = [t for t in n["triggers"] if fired(t) is not None]
+        trig = [fire[t] for t in n["triggers"] if t in fire]
         if src is None and not n["triggers"]:
-            cond = "True"
+            cond: "bool | int" = True
         elif not trig:
             continue
-        elif any(fired(t) == "True" for t in trig):
-            cond = "True"
+        elif any(m is True for m in trig):
+            cond = True
         else:
-            cond = " or ".join(fired(t) for t in trig)
+            cond = 0
+            for m in trig:
+                cond |= m
         ex = n.get("exprs", {})
         over = n.get("over", [])
         exprs = list(ex.values())
-        certain = cond == "True" and k in ALWAYS and not any(may_raise(e) for e in exprs)
-        if k in ("keep_if", "drop_repeats", "sync", "delay") or not certain:
-            if k != "delay":
-                flags.add(j)
-                pending_flags.append(j)
-        else:
-            static.add(j)
-        set_flag = [] if j in static or k == "delay" else [f"f{j} = True"]
-        if cond != "True":
-            w(f"if {cond}:")
+        risky = any(may_raise(e) for e in exprs)
+        own = 0  # this node's bit, when its firing is decided at run time
+        if k in ("keep_if", "drop_repeats", "sync") or (risky and k != "delay"):
+            own = 1 << nbits
+            nbits += 1
+            fire[j] = own
+        elif k != "delay":
+            fire[j] = cond
+        v = f"v{j}"  # every node but a delay has its value in v{j} after its block
+        reload = f"{v} = V[{j}]"
+        miss = ([f"bad |= {own}"] if own else []) + [reload]  # what not firing writes
+        if cond is not True:
+            w(f"if {_fires(cond)}:")
             w.depth += 1
-        if k in ("lift", "output"):
-            _guard(w, exprs, [f"V[{j}] = {E(ex['expr'])}"] + set_flag, j)
-        elif k == "fold":
-            _guard(w, [ex["step"]], [f"V[{j}] = {E(ex['step'])}"] + set_flag, j)
-        elif k == "sample":
-            _guard(w, [ex["sample"]], [f"V[{j}] = {E(ex['sample'])}"] + set_flag, j)
+        if k in ("lift", "output", "fold", "sample"):
+            e = ex["expr" if k in ("lift", "output") else "step" if k == "fold" else "sample"]
+            if k == "fold" and _count_node(e, j) > 1:
+                w(reload)  # the previous value, read more than once by the step
+                E.loc[j] = v
+            _compute(w, E, j, e, risky, miss, explain)
         elif k == "merge":
             first = True
             for t in over:
-                f = fired(t)
-                if f is None:
+                if t not in fire:
                     continue
-                if f == "True":
-                    w(("" if first else "else: ") + f"V[{j}] = V[{t}]")
+                src_v = E(["node", t])
+                if fire[t] is True:
+                    w(("" if first else "else: ") + f"{v} = {src_v}")
                     break
-                w(f"{'if' if first else 'elif'} {f}:")
-                w(f"    V[{j}] = V[{t}]")
+                w(f"{'if' if first else 'elif'} {_fires(fire[t])}:")
+                w(f"    {v} = {src_v}")
                 first = False
-            for ln in set_flag:
-                w(ln)
+            w(f"V[{j}] = {v}")
         elif k == "keep_if":
-            s = over[0]
-            _guard(w, [ex["when"]], [f"if {E(ex['when'])}:", f"    V[{j}] = V[{s}]", f"    f{j} = True"], j)
+            E.fast = True
+            s = E(["node", over[0]])
+            when = E(ex["when"])
+            E.fast = False
+            if may_raise(ex["when"]):
+                explain[j] = _checked(E, ex["when"])
+            _guard(w, [ex["when"]], [f"if {when}:", f"    {v} = V[{j}] = {s}", "else:"]
+                   + [f"    {ln}" for ln in miss], j, miss)
         elif k == "drop_repeats":
-            s = over[0]
-            w(f"if V[{s}] != V[{j}]:")
-            w(f"    V[{j}] = V[{s}]")
-            w(f"    f{j} = True")
+            s = E(["node", over[0]])
+            w(f"if {s} != V[{j}]:")
+            w(f"    {v} = V[{j}] = {s}")
+            w("else:")
+            for ln in miss:
+                w(f"    {ln}")
         elif k == "count":
-            w(f"V[{j}] += 1")
-            for ln in set_flag:
-                w(ln)
+            w(f"{v} = V[{j}] = V[{j}] + 1")
         elif k == "prev":
-            s = over[0]
-            w(f"V[{j}] = S[{j}]")
-            w(f"S[{j}] = V[{s}]")
-            for ln in set_flag:
-                w(ln)
+            s = E(["node", over[0]])
+            w(f"{v} = V[{j}] = S[{j}]")
+            w(f"S[{j}] = {s}")
         elif k == "delay":
-            w(f"S[{j}].push(now, V[{over[0]}])")
+            w(f"S[{j}].push(now, {E(['node', over[0]])})")
         elif k == "history":
-            w(f"V[{j}] = S[{j}].push(now, V[{over[0]}])")
-            for ln in set_flag:
-                w(ln)
+            w(f"{v} = V[{j}] = S[{j}].push(now, {E(['node', over[0]])})")
         elif k == "sync":
             a, b = over
-            fa, fb = fired(a) or "False", fired(b) or "False"
-            w(f"r = S[{j}].step({fa}, V[{a}], {fb}, V[{b}])")
+            fa = _fires(fire[a]) if a in fire else "False"
+            fb = _fires(fire[b]) if b in fire else "False"
+            w(f"r = S[{j}].step({fa}, {E(['node', a])}, {fb}, {E(['node', b])})")
             w("if r is not MISSING:")
-            w(f"    V[{j}] = r")
-            w(f"    f{j} = True")
+            w(f"    {v} = V[{j}] = r")
+            w("else:")
+            for ln in miss:
+                w(f"    {ln}")
         elif k == "switch":
-            _guard(w, exprs, [f"V[{j}] = sw_{j}(now)"] + set_flag, j)
+            _guard(w, exprs, [f"{v} = V[{j}] = sw_{j}(now)"], j, miss)
         else:
             raise PlanError(f"invalid plan: node kind {k!r} cannot be updated")
-        if cond != "True":
+        returned = False
+        if k == "output" and cond is not True and not own and j == reach[-1] and not out:
+            # the usual last node: the event's only output, firing with its triggers
+            w(f"return (({E.lit(n['output'])}, {v}),)")
+            returned = True
+        if cond is not True:
             w.depth -= 1
-        if k == "output" and fired(j) is not None:
+            if k != "delay" and not returned:
+                w("else:")
+                for ln in miss:
+                    w(f"    {ln}")
+        if k != "delay":
+            E.loc[j] = v
+        if k == "output" and j in fire and not returned:
             out.append((j, n["output"]))
     w.lines = saved
-    if pending_flags:
-        w(" = ".join(f"f{j}" for j in pending_flags) + " = False")
+    if nbits:
+        w("bad = 0")
     for ln in code:
         w.lines.append(ln)
+    items = [(_fires(fire[j]), f"({E.lit(name)}, {E(['node', j])})") for j, name in out]
     if not out:
         w("return ()")
-    elif all(fired(j) == "True" for j, _ in out):
-        w("return [" + ", ".join(f"({E.lit(name)}, V[{j}])" for j, name in out) + "]")
+    elif all(f == "True" for f, _ in items):
+        w("return (" + "".join(text + ", " for _, text in items) + ")")
+    elif len(items) == 1:
+        w(f"return ({items[0][1]},) if {items[0][0]} else ()")
     else:
         w("o = []")
-        for j, name in out:
-            f = fired(j)
-            w((f"if {f}: " if f != "True" else "") + f"o.append(({E.lit(name)}, V[{j}]))")
+        for f, text in items:
+            w((f"if {f}: " if f != "True" else "") + f"o.append({text})")
         w("return o")
     w.depth -= 1
+    E.loc = {}
     return fname
+
+
+def _count_node(e, j: int) -> int:
+    """How many times the IR expression ``e`` reads node ``j``."""
+    if not isinstance(e, list) or not e:
+        return 0
+    if e[0] == "node":
+        return 1 if e[1:] == [j] else 0
+    return sum(_count_node(x, j) for x in e if isinstance(x, list))
+
+
+def _compute(w: _Writer, E: _Expr, j: int, e, risky: bool, miss: list[str],
+             explain: dict[int, str]) -> None:
+    """``v{j} = e`` (fast form, as statements) and ``V[j] = v{j}``, guarded when ``e`` may fail."""
+    target = f"v{j}"
+    if risky:
+        explain[j] = _checked(E, e)
+        w("try:")
+        w.depth += 1
+    E.fast = True
+    E.stmts(w, e, target)
+    E.fast = False
+    w(f"V[{j}] = {target}")
+    if risky:
+        w.depth -= 1
+        w("except Exception as exc:")
+        w.depth += 1
+        w(f"fault({j}, exc, now)")
+        for ln in miss:
+            w(ln)
+        w.depth -= 1
+
+
+def _checked(E: _Expr, e) -> str:
+    """The checked form of ``e`` reading ``V``: an explainer, run only after a failure."""
+    loc, E.loc = E.loc, {}
+    try:
+        return E(e)
+    finally:
+        E.loc = loc

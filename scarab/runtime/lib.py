@@ -200,4 +200,7 @@ RT: dict[str, Any] = {
     "Just": Just, "with_default": _with_default, "is_just": lambda m: m is not None, "show": _show,
     # operators that can fail
     "div": _div, "idiv": _idiv, "mod": _mod, "ipow": _ipow, "fpow": _fpow, "index": _index,
+    # their unchecked forms, for the fast path: they fail exactly when the checked ones
+    # do, and the program then asks the checked form what went wrong (codegen._Expr)
+    "fast_sqrt": math.sqrt, "fast_log": math.log,
 }

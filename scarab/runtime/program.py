@@ -27,6 +27,8 @@ def describe(exc: BaseException) -> str:
         return "the expression nests too deeply"
     if isinstance(exc, OverflowError):
         return "a number grew too large"
+    if isinstance(exc, IndexError):
+        return "an index is out of range"
     return f"{exc.__class__.__name__}: {exc}"
 
 
@@ -57,20 +59,29 @@ class Program:
         self.on_fault = on_fault
         self._heap: list[tuple[float, int, int]] = []
         self._seq = 0
-        self.now = 0.0
-        init, params, events = ns["build"](self.V, self.S, self.K, RT, self._fault, self._sched,
-                                           _state.MISSING, _state)
+        try:
+            init, events, self._why = ns["build"](self.V, self.S, self.K, RT, self._fault, self._sched,
+                                                  _state.MISSING, _state)
+        except Exception as exc:  # building runs only the params' expressions
+            raise PlanError(f"a param cannot be computed: {describe(exc)}") from None
         self.inputs = {name: spec["type"] for name, spec in plan["inputs"].items()}
         self._push = {name: events[spec["id"]] for name, spec in plan["inputs"].items()}
         self._timers = {k: v for k, v in events.items() if k != "start" and nodes[k]["kind"] != "input"}
         self._start = events.get("start")
-        try:
-            params()
-        except Exception as exc:
-            raise PlanError(f"a param cannot be computed: {describe(exc)}") from None
+        #: False when the plan has no every, delay or history: ``next_due`` is always None
+        self.has_timers = bool(self._timers)
         init(0.0)
 
     def _fault(self, node: int, exc: BaseException, now: float) -> None:
+        why = self._why.get(node)
+        if why is not None and not isinstance(exc, ScarabError):
+            # the fast form failed (``xs[i]``, ``a / b``): its checked form says why in words
+            try:
+                why()
+            except ScarabError as checked:
+                exc = checked
+            except Exception:
+                pass
         fault = RuntimeFault(now, self.names[node], self.locs[node], describe(exc))
         self.faults.append(fault)
         if self.on_fault is not None:
@@ -82,18 +93,19 @@ class Program:
 
     # ---- the engine's interface ---------------------------------------------
     def start(self, now: float) -> list:
-        self.now = now
         return list(self._start(now)) if self._start is not None else []
 
     def push(self, name: str, value: Any, now: float) -> list:
-        self.now = now
         return self._push[name](value, now)
+
+    def handler(self, name: str) -> Callable[[Any, float], list]:
+        """The event function of input ``name``: ``handler(name)(value, now) == push(name, value, now)``."""
+        return self._push[name]
 
     def next_due(self) -> float | None:
         return self._heap[0][0] if self._heap else None
 
     def fire_due(self, now: float) -> list:
-        self.now = now
         _, _, node = heapq.heappop(self._heap)
         return list(self._timers[node](now))
 
