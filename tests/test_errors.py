@@ -188,3 +188,16 @@ def test_every_error_in_one_file_is_reported(spec_file):
           b: )
     """)
     assert [ln.split(": error")[0] for ln in text.splitlines() if ": error" in ln] == ["spec.yaml:3:9", "spec.yaml:4:6"]
+
+
+def test_compile_text_cleans_up_and_still_quotes_the_source(tmp_path):
+    from scarab.compiler import compile_text
+
+    plan = compile_text("name: t\ninputs: {x: Int}\noutputs: {y: x + 1}\n", base_dir=str(tmp_path))
+    assert plan.instantiate().push("x", 1, 0.1) == (("y", 2),)
+    with pytest.raises(SpecError) as info:
+        compile_text("name: t\ninputs: {x: Int}\noutputs: {y: x + z}\n", base_dir=str(tmp_path))
+    # expect: the temporary directory is gone, the message still shows the line
+    assert list(tmp_path.iterdir()) == []
+    text = info.value.render()
+    assert text.endswith("spec.yaml:3:18: error: unknown name 'z'\n 3 | outputs: {y: x + z}\n   |                  ^")

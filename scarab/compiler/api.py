@@ -59,13 +59,19 @@ def compile_file(path: str, params: dict[str, str] | None = None, lint: bool = T
     return Plan(ir, warnings, sources, graph)
 
 
-def compile_text(text: str, name: str = "spec.yaml", params: dict[str, str] | None = None) -> Plan:
-    """Compile spec text (tests, tools); ``name`` is used in messages and to find modules."""
-    d = tempfile.mkdtemp(prefix="scarab-")
-    path = os.path.join(d, name)
-    with open(path, "w", encoding="utf-8") as fh:
-        fh.write(text)
-    return compile_file(path, params)
+def compile_text(text: str, name: str = "spec.yaml", params: dict[str, str] | None = None,
+                 base_dir: str | None = None) -> Plan:
+    """Compile spec text (tests, tools); ``name`` is used in messages.
+
+    The text is compiled from a file named ``name`` in a temporary directory, removed
+    afterwards (diagnostics keep their source lines); ``base_dir`` is where relative
+    ``use:`` paths are looked for (by default, nowhere but the library).
+    """
+    with tempfile.TemporaryDirectory(prefix="scarab-", dir=base_dir) as d:
+        path = os.path.join(d, name)
+        with open(path, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        return compile_file(path, params)
 
 
 def lint_file(path: str, params: dict[str, str] | None = None) -> Plan:
