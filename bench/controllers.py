@@ -1,10 +1,12 @@
 """SimpleWanderer and FSMSquare (report ch. 5) three ways: hand-written Python, Scarab, reactivex.
 
-Usage: python bench/controllers.py [--events 20000] [--repeat 7] [--profile]
+Usage: python bench/controllers.py [--events 20000] [--repeat 15] [--profile]
 
-All three run on the same recorded inputs (seeded ``random.Random``) and must give
-identical motor commands before anything is timed.  Figures are microseconds per input
-event, best of --repeat, with ratios against the hand-written baseline of the same run.
+Scarab runs at three levels: the plan's event function as the engine calls it,
+``Program.push``, and the whole ``Engine``.  All run on the same recorded inputs (seeded
+``random.Random``) and must give identical motor commands before anything is timed.
+Figures are microseconds per input event, best of --repeat rounds in which the runs take
+turns, with ratios against the hand-written baseline of the same run.
 """
 from __future__ import annotations
 
@@ -137,6 +139,21 @@ def hand_fsm_run(events):
 
 
 # ---- (2) Scarab: each maker prepares a fresh run (not timed) and returns it -----------
+def scarab_plan(plan, name):
+    """The compiled event function of the input, called as the engine calls it."""
+    def prepare(events):
+        handler = plan.instantiate().handler(name)
+        def run():
+            out, t = [], 0.0
+            for v in events:
+                t += 0.01
+                for _, m in handler(v, t):
+                    out.append(m)
+            return out
+        return run
+    return prepare
+
+
 def scarab_push(plan, name):
     def prepare(events):
         push = plan.instantiate().push
@@ -208,15 +225,20 @@ def rx_fsm(events):
 
 
 # ---- measuring ----------------------------------------------------------------------
-def best_us(prepare, events, repeat: int) -> float:
-    """Best time of ``prepare(events)()`` per event; the preparation is not timed."""
-    best = math.inf
+def best_us(runs: dict, events, repeat: int) -> dict[str, float]:
+    """Best time per event of each ``prepare(events)()``, in µs; the preparation is not timed.
+
+    The runs take turns (round robin, ``repeat`` rounds), so a slow spell of this shared
+    machine hits all of them alike and the ratios stay fair.
+    """
+    best = {label: math.inf for label in runs}
     for _ in range(repeat):
-        run = prepare(events)
-        t0 = time.perf_counter()
-        run()
-        best = min(best, time.perf_counter() - t0)
-    return best / len(events) * 1e6
+        for label, prepare in runs.items():
+            run = prepare(events)
+            t0 = time.perf_counter()
+            run()
+            best[label] = min(best[label], time.perf_counter() - t0)
+    return {label: b / len(events) * 1e6 for label, b in best.items()}
 
 
 def profile(prepare, events, top: int = 12) -> str:
@@ -233,7 +255,7 @@ def profile(prepare, events, top: int = 12) -> str:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--events", type=int, default=20000)
-    ap.add_argument("--repeat", type=int, default=7)
+    ap.add_argument("--repeat", type=int, default=15)
     ap.add_argument("--profile", action="store_true", help="cProfile the Scarab runs and print the generated code")
     args = ap.parse_args(argv)
     print(f"# controllers: {args.events} events, best of {args.repeat}; python {platform.python_version()}, "
@@ -246,7 +268,7 @@ def main(argv=None) -> int:
     }
     failed = False
     for title, (plan, name, events, hand, rxrun) in cases.items():
-        runs = {"hand-written": hand, "scarab push": scarab_push(plan, name),
+        runs = {"hand-written": hand, "scarab plan": scarab_plan(plan, name), "scarab push": scarab_push(plan, name),
                 "scarab engine": scarab_engine(plan, name), "reactivex": rxrun}
         want = hand(events)()
         for label, prepare in runs.items():
@@ -255,16 +277,16 @@ def main(argv=None) -> int:
                 failed = True
         if title == "FSMSquare":
             turns = sum(1 for a, b in zip(want, want[1:]) if a["left"] > 0 > b["left"])
-            print(f"{title}: outputs identical across the 4 runs ({len(want)} commands, {turns} corners)")
+            print(f"{title}: outputs identical across the 5 runs ({len(want)} commands, {turns} corners)")
         else:
-            print(f"{title}: outputs identical across the 4 runs ({len(want)} commands)")
-        base = best_us(hand, events, args.repeat)
-        for label, prepare in runs.items():
-            us = base if label == "hand-written" else best_us(prepare, events, args.repeat)
+            print(f"{title}: outputs identical across the 5 runs ({len(want)} commands)")
+        times = best_us(runs, events, args.repeat)
+        base = times["hand-written"]
+        for label, us in times.items():
             print(f"  {label:14s} {us:8.3f} us/event  {us / base:6.2f}x")
         if args.profile:
             print(plan.instantiate().source)
-            print(profile(runs["scarab push"], events))
+            print(profile(runs["scarab plan"], events))
             print(profile(runs["scarab engine"], events))
     return 1 if failed else 0
 
