@@ -95,7 +95,11 @@ class Source(ABC):
         return []
 
     def deliver(self, now: float, outputs: Mapping[str, Any]) -> None:
-        """Outputs that fired in one tick (only those that fired), keyed by qualified name."""
+        """Outputs that fired in one tick (only those that fired), keyed by qualified name.
+
+        Values are shared with the program (constant records are built once): read them,
+        never mutate them.
+        """
 
     def fault(self, now: float, message: str) -> None:
         """A runtime error happened in the controller: make the hardware safe."""
