@@ -18,7 +18,7 @@ always receive their stop command.
 from __future__ import annotations
 
 import os
-import queue
+from collections import deque
 import select
 from dataclasses import dataclass, field
 from typing import Any, Callable, Iterable, Mapping, Protocol, Sequence
@@ -78,7 +78,7 @@ class _Bus:
         self._engine = engine
 
     def post(self, name: str, value: Any) -> None:
-        self._engine._posted.put((name, value))
+        self._engine._posted.append((name, value))  # deque.append is atomic
         self._engine._wake()
 
     def warn(self, source: str, message: str) -> None:
@@ -127,7 +127,7 @@ class Engine:
         self.sinks = list(sinks)
         self.recorder = recorder
         self.on_warning = on_warning or (lambda source, message: None)
-        self._posted: queue.SimpleQueue = queue.SimpleQueue()
+        self._posted: deque[tuple[str, Any]] = deque()
         self._pipe: tuple[int, int] | None = None  # wakes the select() of a realtime run
         self._sleeping = False
         self._changed = False
@@ -283,59 +283,50 @@ class Engine:
             summary.events += events_run
 
     def _loop_realtime(self, duration: float | None) -> str:
-        while True:
-            if self._stop_reason is not None:
-                return self._stop_reason
+        clock = self.clock
+        while self._stop_reason is None:
             nxt = self._next_scheduled()
+            if nxt is not None and nxt[0] <= clock.now() and (duration is None or nxt[0] <= duration):
+                self._run_scheduled(*nxt)
+                continue
+            if duration is not None and clock.now() >= duration:
+                self._last_t = max(self._last_t, duration)
+                return "duration"
             deadline = nxt[0] if nxt else None
             if duration is not None and (deadline is None or deadline > duration):
                 deadline = duration
-            if self._take_io(deadline):
-                continue
-            if self._stop_reason is not None:
-                return self._stop_reason
-            nxt = self._next_scheduled()
-            if nxt is None or (duration is not None and nxt[0] > duration):
-                if duration is not None and self.clock.now() >= duration:
-                    self._last_t = max(self._last_t, duration)
-                    return "duration"
-                continue
-            if nxt[0] <= self.clock.now():
-                self._run_scheduled(*nxt)
+            self._take_io(deadline)
+        return self._stop_reason
 
-    def _take_io(self, deadline: float | None) -> bool:
-        """Wait until ``deadline`` for posted events or readable sources; True if events ran.
+    def _take_io(self, deadline: float | None) -> None:
+        """Run posted events and readable sources; return at ``deadline`` or when events ran.
 
         One ``select`` covers every source's descriptors and the engine's wake-up pipe
-        (written by ``bus.post`` from other threads and by ``request_stop``).
+        (written by ``bus.post`` and ``bus.wake`` from other threads and by
+        ``request_stop``).  It also returns when a source's next scheduled event moved
+        before ``deadline``, so the loop can look again.
         """
-        clock = self.clock
+        clock, posted, sources = self.clock, self._posted, self.sources
+        wake = self._pipe[0]
         while True:
-            try:
-                name, value = self._posted.get_nowait()
-            except queue.Empty:
-                pass
-            else:
+            if posted:
+                name, value = posted.popleft()
                 self._run_input(name, value, deadline)
-                return True
+                return
             if self._stop_reason is not None or self._changed:
-                return False
-            if deadline is not None and clock.now() >= deadline:
-                return False
-            owners: dict[int, int] = {}
-            for i, s in enumerate(self.sources):
-                for fd in s.waitables():
-                    owners[fd] = i
-            wake = self._pipe[0]
+                return
             timeout = 1.0 if deadline is None else min(clock.seconds_until(deadline), 1.0)
+            if deadline is not None and timeout <= 0.0:
+                return
+            owners = {fd: i for i, s in enumerate(sources) for fd in s.waitables()}
             self._sleeping = True
             try:
-                if not self._posted.empty() or self._stop_reason is not None:
+                if posted or self._stop_reason is not None:
                     continue
                 ready, _, _ = select.select([wake, *owners], [], [], timeout)
             finally:
                 self._sleeping = False
-            ran = False
+            ran = sooner = False
             for fd in ready:
                 if fd == wake:
                     try:
@@ -344,13 +335,15 @@ class Engine:
                         pass
                     continue
                 i = owners[fd]
-                events = self.sources[i].ready(fd, clock.now())
-                self._due[i] = self.sources[i].next_due()
+                events = sources[i].ready(fd, clock.now())
+                due = self._due[i] = sources[i].next_due()
+                if due is not None and (deadline is None or due < deadline):
+                    sooner = True  # the source wants the clock sooner: let the loop look
                 for name, value in events:
                     self._run_input(name, value, deadline)
                     ran = True
-            if ran:
-                return True
+            if ran or sooner:
+                return
 
     def _run_input(self, name: str, value: Any, deadline: float | None) -> None:
         """Stamp an event from the outside world with the clock's time and run it."""

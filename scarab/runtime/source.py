@@ -68,7 +68,8 @@ class Source(ABC):
 
     #: A short name for messages: ``sim``, ``khepera:/dev/ttyUSB0``, ``events.jsonl``.
     name: str = "source"
-    #: True when the source posts events from its own threads and needs a wall clock.
+    #: True when the source talks to the real world (ready or posted events) and needs
+    #: a wall clock.
     realtime: bool = False
 
     def provides(self) -> Mapping[str, str]:
