@@ -1,12 +1,16 @@
 """CPU time and memory of a 30-second headless run at 40 readings a second.
 
-Three processes talk to one fake robot (bench/khepera_fakerobot.py) on loopback TCP,
-at the same time:
+Five processes, one per row, talk at the same time on loopback TCP to two fake robots
+(bench/khepera_fakerobot.py, one answering polls, one pushing), whose CPU is not counted:
 
 * ``scarab-poll``: Engine + KheperaSource asking for ``N`` every 25 ms (the robot's own
   refresh rate, as a real Khepera must be asked) + a wall-avoider; no compiler, no GUI;
+  the link runs in the engine's thread (the socket's descriptor is in its ``select``);
 * ``scarab-push``: the same with ``--poll 0`` against a second fake robot that pushes
   an ``n`` line every 25 ms, as the simulator server does in push mode;
+* ``thread-poll``, ``thread-push``: the same two with the port's descriptor hidden,
+  so the link runs as it does on ``loop://`` or ``rfc2217://`` (and as every link did
+  before it could run in the engine's thread): a reader thread posting to the engine;
 * ``baseline``: the same polling and motor commands from a bare single-threaded loop
   over a raw socket, in a fresh interpreter: the floor on this machine;
 * ``interpreter``: ``python -c pass``'s memory.
@@ -42,12 +46,15 @@ def cpu() -> float:
     return r.ru_utime + r.ru_stime
 
 
-def child_scarab(port: int, seconds: float, poll: str) -> dict:
+def child_scarab(port: int, seconds: float, poll: str, threaded: bool) -> dict:
     sys.path.insert(0, str(ROOT))
+    sys.path.insert(0, str(ROOT / "tests" / "data" / "khepera"))
     t_imports = cpu()
-    from scarab.khepera.options import robot_sources_from_args
+    from scarab.khepera.link import KheperaSource, _open_transport
+    from scarab.khepera.options import robot_configs_from_args
     from scarab.runtime.clock import WallClock
     from scarab.runtime.engine import Engine
+    from helpers import NoDescriptor  # the tests' wrapper: the port seen without its descriptor
 
     class WallAvoider:
         inputs = {"infrared": "List Int"}
@@ -65,14 +72,18 @@ def child_scarab(port: int, seconds: float, poll: str) -> dict:
         def fire_due(self, now):
             return []
 
-    (src,) = robot_sources_from_args(["--tcpip", f"127.0.0.1:{port}", "--poll", poll], [None])
+    (cfg,) = robot_configs_from_args(["--tcpip", f"127.0.0.1:{port}", "--poll", poll],
+                                     [None]).values()
+    opener = (lambda c: NoDescriptor(_open_transport(c))) if threaded else None
+    src = KheperaSource(cfg, transport=opener)
     program = WallAvoider()
     t0 = cpu()
     summary = Engine(program, [src], WallClock()).run(seconds)
     t1 = cpu()
     stats = src.stats.as_dict()
     return {"run_cpu_s": t1 - t0, "import_cpu_s": t0 - t_imports, "events": summary.events,
-            "sent": stats["sent"], "errors": stats["errors"], **memory(),
+            "sent": stats["sent"], "errors": stats["errors"], "threaded": src._threaded,
+            **memory(),
             "modules": sorted(m for m in ("lark", "networkx", "typer", "pymunk", "pydantic",
                                           "yaml", "serial") if m in sys.modules)}
 
@@ -107,7 +118,8 @@ def main() -> None:
         if mode == "baseline":
             print(json.dumps(child_baseline(port, seconds)))
         else:
-            print(json.dumps(child_scarab(port, seconds, "25" if mode == "scarab-poll" else "0")))
+            poll = "25" if mode.endswith("-poll") else "0"
+            print(json.dumps(child_scarab(port, seconds, poll, mode.startswith("thread-"))))
         return
     seconds = float(sys.argv[1]) if len(sys.argv) > 1 else 30.0
     script = str(ROOT / "bench" / "khepera_fakerobot.py")
@@ -115,7 +127,8 @@ def main() -> None:
                               stdout=subprocess.PIPE, text=True) for extra in ([], ["25"])]
     try:
         polled, pushing = (f.stdout.readline().strip() for f in fakes)
-        ports = {"scarab-poll": polled, "scarab-push": pushing, "baseline": polled}
+        ports = {"scarab-poll": polled, "scarab-push": pushing, "thread-poll": polled,
+                 "thread-push": pushing, "baseline": polled}
         kids = {m: subprocess.Popen([sys.executable, __file__, "--child", m, port, str(seconds)],
                                     stdout=subprocess.PIPE, text=True)
                 for m, port in ports.items()}
@@ -135,7 +148,8 @@ def main() -> None:
               f"virtual {r['VmSize']:.0f} MB")
     s = res["scarab-poll"]
     print(f"scarab imports: cpu {s['import_cpu_s'] * 1000:.0f} ms; modules loaded: "
-          f"{', '.join(s['modules'])}; link errors {s['errors']}")
+          f"{', '.join(s['modules'])}; link errors "
+          f"{', '.join(str(res[m]['errors']) for m in res if m != 'baseline')}")
     print(f"interpreter alone: {bare.strip()}")
 
 

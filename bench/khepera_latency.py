@@ -4,11 +4,15 @@ Runs the fake robot (bench/khepera_fakerobot.py) in its own process, then:
 
 * ``scarab``: Engine + KheperaSource + a hand-written controller whose motors change
   on every reading; the transport is wrapped to stamp the moment the ``n`` reply's
-  bytes are returned by the port and the moment the ``D`` line is handed to it;
+  bytes are returned by the port and the moment the ``D`` line is handed to it.  The
+  link runs in the engine's thread (the socket is in the engine's ``select``);
+* ``thread``: the same with the port's descriptor hidden, so a reader thread reads
+  and posts each reading to the engine (the ``loop://`` / ``rfc2217://`` path);
 * ``baseline``: one thread, pyserial's socket port, read the reply, parse it, write
   ``D`` (no engine, no threads): the floor on this machine, measured in the same run.
 
-Usage: ``python bench/khepera_latency.py [SECONDS]`` (default 10; polls every 5 ms).
+Usage: ``python bench/khepera_latency.py [SECONDS]`` (default 10 per Scarab run; polls
+every 5 ms).
 """
 from __future__ import annotations
 
@@ -34,8 +38,18 @@ clock = time.perf_counter
 class Stamped:
     """A Transport wrapper that pairs each ``n`` arrival with the next ``D`` write."""
 
-    def __init__(self, inner: Transport, samples: list[float]) -> None:
+    def __init__(self, inner: Transport, samples: list[float], expose_fd: bool = True) -> None:
         self.inner, self.samples, self.arrived = inner, samples, None
+        self.expose_fd = expose_fd
+
+    def fileno(self) -> int | None:
+        return self.inner.fileno() if self.expose_fd else None
+
+    def read_ready(self) -> bytes:
+        data = self.inner.read_ready()
+        if b"n," in data:
+            self.arrived = clock()
+        return data
 
     def read_some(self, wait: float) -> bytes:
         data = self.inner.read_some(wait)
@@ -71,11 +85,13 @@ class Alternate:
         return []
 
 
-def scarab_run(port: int, seconds: float) -> tuple[list[float], dict]:
+def scarab_run(port: int, seconds: float, threaded: bool = False) -> tuple[list[float], dict]:
     samples: list[float] = []
     cfg = RobotConfig(port=f"socket://127.0.0.1:{port}", poll_ms=5)
-    src = KheperaSource(cfg, transport=lambda c: Stamped(_open_transport(c), samples))
+    src = KheperaSource(cfg, transport=lambda c: Stamped(_open_transport(c), samples,
+                                                        expose_fd=not threaded))
     Engine(Alternate(), [src], WallClock()).run(seconds)
+    assert src._threaded == threaded
     return samples, src.stats.as_dict()
 
 
@@ -112,6 +128,7 @@ def main() -> None:
     try:
         port = int(fake.stdout.readline())
         samples, stats = scarab_run(port, seconds)
+        threaded, _ = scarab_run(port, seconds, threaded=True)
         base = baseline_run(port, len(samples))
     finally:
         fake.stdin.close()
@@ -119,6 +136,7 @@ def main() -> None:
     print(f"machine: {platform.machine()} {platform.processor() or ''} "
           f"python {platform.python_version()} {platform.system()} {platform.release()}")
     print(f"scarab   (reply arrives -> D leaves): {describe(samples)}")
+    print(f"thread   (same, reader thread -> engine): {describe(threaded)}")
     print(f"baseline (same, one thread, no engine): {describe(base)}")
     print(f"link stats: sent={stats['sent']} replies={stats['replies']} errors={stats['errors']}")
 

@@ -1,7 +1,14 @@
-"""KheperaSource against a scripted fake robot on a real pty and on loopback TCP."""
+"""KheperaSource against a scripted fake robot on a real pty and on loopback TCP.
+
+Each link runs inside a real Engine (``helpers.Driven``).  On a pty and on TCP the
+port has a descriptor and the link runs in the engine's thread; ``tcp-thread`` hides
+the descriptor (``helpers.NoDescriptor``), so the same tests cover the reader-thread
+path that ``loop://`` and ``rfc2217://`` take.
+"""
 from __future__ import annotations
 
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -9,26 +16,31 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).parent / "data" / "khepera"))
 from fakerobot import FakeRobot  # noqa: E402
-from helpers import RecordingBus, wait_until  # noqa: E402
+from helpers import Driven, NoDescriptor, RecordingBus, wait_until  # noqa: E402
 
 from scarab.khepera.config import RobotConfig  # noqa: E402
-from scarab.khepera.link import KheperaSource, wheel_speed  # noqa: E402
+from scarab.khepera.link import KheperaSource, _open_transport, wheel_speed  # noqa: E402
 
-KINDS = ["pty", "tcp"]
+KINDS = ["pty", "tcp", "tcp-thread"]
 FAST = dict(poll_ms=20, reply_timeout_ms=100, silence_timeout_ms=250, retry_ms=50,
             stop_wait_ms=200, connect_timeout_ms=0)
 
 
-def link(robot: FakeRobot, wanted=("infrared",), name=None, **cfg) -> tuple[KheperaSource, RecordingBus]:
-    src = KheperaSource(RobotConfig(port=robot.url, **{**FAST, **cfg}), robot=name)
-    bus = RecordingBus()
-    src.open(bus, frozenset(wanted))
-    return src, bus
+def link(robot: FakeRobot, wanted=("infrared",), name=None, **cfg) -> tuple[Driven, RecordingBus]:
+    threaded = getattr(robot, "threaded", False)
+    opener = (lambda c: NoDescriptor(_open_transport(c))) if threaded else None
+    src = KheperaSource(RobotConfig(port=robot.url, **{**FAST, **cfg}), robot=name,
+                        transport=opener)
+    driven = Driven(src, wanted)
+    assert src._threaded == threaded
+    return driven, driven.bus
 
 
 @pytest.fixture(params=KINDS)
 def robot(request):
-    with FakeRobot(request.param) as r:
+    kind, _, thread = request.param.partition("-")
+    with FakeRobot(kind) as r:
+        r.threaded = bool(thread)
         yield r
 
 
@@ -282,12 +294,20 @@ def test_a_crash_in_the_reader_stops_the_motors_and_the_run(robot):
     def broken(letter, values):
         raise KeyError("boom")
 
-    src._post_reading = broken
+    src.source._post_reading = broken
     robot.wait_for(lambda c: c[-1] == "D,0,0")
-    wait_until(lambda: bus.stopped is not None)
-    src.close("done")
-    assert bus.stopped == f"khepera:{robot.url}: reader failed: 'boom'"
-    assert bus.warnings[-1] == f"khepera:{robot.url}: reader failed: KeyError: 'boom'"
+    src.join()  # expect: the run ends by itself
+    if robot.threaded:
+        # the reader thread stops the motors, then asks the engine to stop
+        src.close("done")
+        assert bus.stopped == f"khepera:{robot.url}: reader failed: 'boom'"
+        assert bus.warnings[-1] == f"khepera:{robot.url}: reader failed: KeyError: 'boom'"
+    else:
+        # in the engine's thread the error ends the run like any other: close stops
+        with pytest.raises(KeyError, match="boom"):
+            src.close("done")
+        assert src.summary is None and bus.stopped is None
+    assert robot.commands()[-1] == "D,0,0"
 
 
 def test_push_mode_without_pushed_readings_says_so(robot):
@@ -298,3 +318,52 @@ def test_push_mode_without_pushed_readings_says_so(robot):
     assert [(v["connected"], v["errors"]) for v in bus.values("link")][:2] == [(True, 0), (False, 1)]
     assert bus.warnings[0] == (f"khepera:{robot.url}: link down: no reply for 250 ms "
                                "(with --poll 0 the robot must push its readings)")
+
+
+def test_a_connection_dropped_while_a_reply_is_owed_is_reopened_after_retry_ms():
+    # the engine was waiting for this request's timeout (2 s away) when the port broke:
+    # the link must make it ask again, or the reconnection waits for that old deadline
+    with FakeRobot("tcp") as robot:
+        src, bus = link(robot, reply_timeout_ms=2000, silence_timeout_ms=5000, retry_ms=50)
+        bus.wait_for(lambda b: b.values("infrared"))
+        robot.mute = True
+        n = len(robot.commands())
+        robot.wait_for(lambda c: len(c) > n)  # a poll is out, unanswered
+        time.sleep(0.02)
+        robot.mute = False
+        t0 = time.monotonic()
+        robot.drop()
+        wait_until(lambda: robot.connections >= 2, timeout=5)
+        elapsed = time.monotonic() - t0
+        bus.wait_for(lambda b: len(b.values("infrared")) >= 2)
+        src.close("done")
+    assert src.stats.disconnects == 1 and src.stats.reconnects == 1
+    assert elapsed < 0.5
+
+
+def test_close_during_a_slow_reopening_uses_that_port_to_stop_the_robot():
+    with FakeRobot("tcp") as robot:
+        started = threading.Event()
+
+        def slow_open(config):
+            if robot.connections >= 1:  # reopening: a connect that takes its time
+                started.set()
+                time.sleep(0.3)
+            return _open_transport(config)
+
+        src = KheperaSource(RobotConfig(port=robot.url, **FAST), transport=slow_open)
+        driven = Driven(src, ["infrared", "link"])
+        bus = driven.bus
+        bus.wait_for(lambda b: b.values("infrared"))
+        robot.mute = True
+        bus.wait_for(lambda b: b.values("link") and not b.values("link")[-1]["connected"])
+        assert started.wait(2)
+        robot.mute = False
+        n = len(robot.commands())
+        driven.close("interrupted")
+        cmds = robot.commands()[n:]
+        connections = robot.connections
+    # expect: close waited for the attempt in flight and stopped the robot on it, once
+    assert cmds == ["D,0,0"]
+    assert connections == 2
+    assert src.stats.reconnects == 0  # the run had ended: the port served only the stop

@@ -96,31 +96,48 @@ class ErrorReply:
     message: str
 
 
+def parse_line(line: str) -> tuple[str, list] | None:
+    """``parse_reply`` without its objects: ``(letter, values)`` or ``("z", [message])``.
+
+    ``values`` is a new list the caller may keep (a reading's value as it is).  The
+    link's hot path uses this; ``parse_reply`` is the same parse, wrapped.
+    """
+    if not line or not ("a" <= line[0] <= "z"):
+        return None
+    letter = line[0]
+    if len(line) > 1 and line[1] != ",":
+        return None
+    if letter == "z":
+        return letter, [line[2:].strip()]
+    arity = REPLY_ARITY.get(letter, -1)
+    if arity == -1:
+        return None
+    if len(line) == 1:
+        return (letter, []) if arity == 0 or arity is None else None
+    fields = line[2:].split(",")
+    if arity is not None and len(fields) != arity:
+        return None
+    if letter == "b" or letter == "t":
+        return letter, [f.strip() for f in fields]
+    try:
+        return letter, list(map(int, fields))
+    except ValueError:
+        return None
+
+
 def parse_reply(line: str) -> Reply | ErrorReply | None:
     """Parse one line without its ending; None when it is not a valid reply.
 
     Banner text, echoes of our own commands and corrupted lines all give None: the
     caller counts them, it never has to catch anything.
     """
-    if not line or not ("a" <= line[0] <= "z"):
+    parsed = parse_line(line)
+    if parsed is None:
         return None
-    if len(line) > 1 and line[1] != ",":
-        return None
-    letter = line[0]
+    letter, values = parsed
     if letter == "z":
-        return ErrorReply(line[2:].strip())
-    arity = REPLY_ARITY.get(letter, -1)
-    if arity == -1:
-        return None
-    fields = line[2:].split(",") if len(line) > 1 else []
-    if arity is not None and len(fields) != arity:
-        return None
-    if letter in ("b", "t"):
-        return Reply(letter, tuple(f.strip() for f in fields))
-    try:
-        return Reply(letter, tuple(int(f) for f in fields))
-    except ValueError:
-        return None
+        return ErrorReply(values[0])
+    return Reply(letter, tuple(values))
 
 
 @dataclass
@@ -150,6 +167,15 @@ class LineSplitter:
 
     def feed(self, data: bytes) -> list[str]:
         """Add bytes; return the complete non-blank lines, decoded as ASCII."""
+        n = len(data)
+        if (n > 2 and data.find(b"\r") == n - 2 and data.find(b"\n") == n - 1
+                and not self._buf and not self._cr_pending and not self._discarding
+                and n - 2 <= self.max_line):
+            # the common case, one reply in one read: a single line ending in \r\n
+            st = self.stats
+            st.bytes += n
+            st.lines += 1
+            return [data[:-2].decode("ascii", "replace")]
         if not data:
             return []
         self.stats.bytes += len(data)
@@ -161,7 +187,9 @@ class LineSplitter:
         if data[-1:] == b"\r":
             self._cr_pending = True
         if b"\r" in data:
-            data = data.replace(b"\r\n", b"\n").replace(b"\r", b"\n")
+            data = data.replace(b"\r\n", b"\n")
+            if b"\r" in data:
+                data = data.replace(b"\r", b"\n")
         pieces = (self._buf + data).split(b"\n") if self._buf else data.split(b"\n")
         rest = pieces.pop()
         out: list[str] = []

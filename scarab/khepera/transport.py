@@ -2,8 +2,13 @@
 
 One option covers a device path (``/dev/ttyUSB0``, 9600 baud 8N2 unless told
 otherwise), ``socket://host:port`` (a simulator or a robot behind a TCP bridge),
-``rfc2217://host:port`` and ``loop://``.  Reads wait on the port's file descriptor
-when it has one, so a reply is taken as soon as its bytes arrive and in one piece.
+``rfc2217://host:port`` and ``loop://``.
+
+A port with a file descriptor (a serial device, ``socket://``) is read straight on
+that descriptor: ``fileno()`` hands it to the engine's ``select`` and ``read_ready()``
+takes what is there in one system call, so the link needs no thread of its own.
+``read_some`` (a wait of its own, then a read) serves the ports without a descriptor
+and the reader thread that drives them.
 """
 from __future__ import annotations
 
@@ -75,6 +80,33 @@ class Transport:
             self._fd: int | None = port.fileno()
         except (AttributeError, NotImplementedError, serial.SerialException, OSError):
             self._fd = None  # loop://, rfc2217:// have no descriptor to wait on
+        sock = getattr(port, "_socket", None)
+        if sock is not None:
+            # a command is one short line: send it now, do not wait to fill a segment
+            try:
+                sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+            except OSError:
+                pass
+
+    def fileno(self) -> int | None:
+        """The descriptor to wait on (None for ``loop://``, ``rfc2217://``)."""
+        return self._fd
+
+    def read_ready(self, size: int = 4096) -> bytes:
+        """One read on a descriptor that ``select`` reported readable, without waiting.
+
+        b"" when there was nothing after all; LinkError when the other end is gone (a
+        readable descriptor with no data: a closed socket, an unplugged device).
+        """
+        try:
+            data = os.read(self._fd, size)  # type: ignore[arg-type]
+        except (BlockingIOError, InterruptedError):
+            return b""
+        except (OSError, TypeError) as exc:
+            raise LinkError(f"read from {self.url} failed: {exc}") from None
+        if not data:
+            raise LinkError(f"read from {self.url} failed: the other end closed")
+        return data
 
     def read_some(self, wait: float) -> bytes:
         """The bytes available within ``wait`` seconds (b"" when none came)."""
