@@ -12,6 +12,7 @@ and the reader thread that drives them.
 """
 from __future__ import annotations
 
+import math
 import os
 import re
 import select
@@ -43,6 +44,9 @@ def port_url(text: str) -> str:
     return text
 
 
+_SLICE = 0.01  # seconds: how long one read waits on a port without a descriptor
+
+
 class Transport:
     """An open port: ``read_some`` and ``write`` raise LinkError, never SerialException.
 
@@ -71,9 +75,13 @@ class Transport:
             port.xonxoff = False
             port.rtscts = False
             port.timeout = 0
-            port.write_timeout = write_timeout
+            if port.__class__.fileno is serial.SerialBase.fileno:
+                port.timeout = _SLICE  # no descriptor: read_some waits in pyserial's read()
+            if not url.lower().startswith("rfc2217://"):
+                # pyserial's rfc2217 client refuses any write timeout when it opens
+                port.write_timeout = write_timeout
             port.open()
-        except (serial.SerialException, OSError, ValueError) as exc:
+        except (serial.SerialException, OSError, ValueError, NotImplementedError) as exc:
             raise LinkError(f"cannot open {url}: {exc}") from None
         self._port = port
         try:
@@ -125,15 +133,17 @@ class Transport:
                 if not data:
                     raise LinkError(f"read from {self.url} failed: the other end closed")
                 return data
+            # no descriptor: wait in pyserial's read, in slices of the timeout set at
+            # open (setting port.timeout makes an rfc2217 port renegotiate its settings)
             port = self._port
-            port.timeout = max(wait, 0.0)
-            data = port.read(1)
-            if data:
-                port.timeout = 0
-                more = port.in_waiting
-                if more:
-                    data += port.read(more)
-            return data
+            for _ in range(max(1, math.ceil(wait / _SLICE))):
+                data = port.read(1)
+                if data:
+                    more = port.in_waiting
+                    if more:
+                        data += port.read(more)  # there already: returns at once
+                    return data
+            return b""
         except (serial.SerialException, OSError, ValueError, TypeError) as exc:
             if isinstance(exc, LinkError):
                 raise
