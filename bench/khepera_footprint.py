@@ -1,6 +1,6 @@
 """CPU time and memory of a 30-second headless run at 40 readings a second.
 
-Five processes, one per row, talk at the same time on loopback TCP to two fake robots
+Six processes, one per row, run at the same time; five talk at the same time on loopback TCP to two fake robots
 (bench/khepera_fakerobot.py, one answering polls, one pushing), whose CPU is not counted:
 
 * ``scarab-poll``: Engine + KheperaSource asking for ``N`` every 25 ms (the robot's own
@@ -13,6 +13,9 @@ Five processes, one per row, talk at the same time on loopback TCP to two fake r
   before it could run in the engine's thread): a reader thread posting to the engine;
 * ``baseline``: the same polling and motor commands from a bare single-threaded loop
   over a raw socket, in a fresh interpreter: the floor on this machine;
+* ``wake-ups``: no I/O at all, only the process going to sleep and waking up as often
+  as polling needs (twice per reading: the poll's timer, then the reply), in a
+  ``select`` with a timeout: what waking up alone costs on this machine;
 * ``interpreter``: ``python -c pass``'s memory.
 
 Usage: ``python bench/khepera_footprint.py [SECONDS]`` (default 30).
@@ -22,6 +25,7 @@ from __future__ import annotations
 import json
 import platform
 import resource
+import select
 import socket
 import subprocess
 import sys
@@ -112,11 +116,20 @@ def child_baseline(port: int, seconds: float) -> dict:
     return {"run_cpu_s": cpu() - t0, "events": events, "sent": sent, **memory()}
 
 
+def child_wakeups(seconds: float) -> dict:
+    t0, n = cpu(), int(seconds * 80)  # 40 readings/s, two wake-ups each
+    for _ in range(n):
+        select.select([], [], [], 0.0125)
+    return {"run_cpu_s": cpu() - t0, "events": n, "sent": 0, **memory()}
+
+
 def main() -> None:
     if len(sys.argv) > 1 and sys.argv[1] == "--child":
         mode, port, seconds = sys.argv[2], int(sys.argv[3]), float(sys.argv[4])
         if mode == "baseline":
             print(json.dumps(child_baseline(port, seconds)))
+        elif mode == "wake-ups":
+            print(json.dumps(child_wakeups(seconds)))
         else:
             poll = "25" if mode.endswith("-poll") else "0"
             print(json.dumps(child_scarab(port, seconds, poll, mode.startswith("thread-"))))
@@ -128,7 +141,7 @@ def main() -> None:
     try:
         polled, pushing = (f.stdout.readline().strip() for f in fakes)
         ports = {"scarab-poll": polled, "scarab-push": pushing, "thread-poll": polled,
-                 "thread-push": pushing, "baseline": polled}
+                 "thread-push": pushing, "baseline": polled, "wake-ups": polled}
         kids = {m: subprocess.Popen([sys.executable, __file__, "--child", m, port, str(seconds)],
                                     stdout=subprocess.PIPE, text=True)
                 for m, port in ports.items()}
@@ -143,13 +156,16 @@ def main() -> None:
     print(f"machine: {platform.machine()} python {platform.python_version()} "
           f"{platform.system()} {platform.release()}; run of {seconds:g} s at 40 readings/s")
     for m, r in res.items():
+        if m == "wake-ups":
+            print(f"{m:11s}: cpu {r['run_cpu_s'] * 1000:.0f} ms for {r['events']} wake-ups and nothing else")
+            continue
         print(f"{m:11s}: cpu {r['run_cpu_s'] * 1000:.0f} ms over the run, readings {r['events']}, "
               f"commands sent {r['sent']}, RSS {r['VmRSS']:.1f} MB (peak {r['VmHWM']:.1f}), "
               f"virtual {r['VmSize']:.0f} MB")
     s = res["scarab-poll"]
     print(f"scarab imports: cpu {s['import_cpu_s'] * 1000:.0f} ms; modules loaded: "
           f"{', '.join(s['modules'])}; link errors "
-          f"{', '.join(str(res[m]['errors']) for m in res if m != 'baseline')}")
+          f"{', '.join(str(res[m]['errors']) for m in res if m not in ('baseline', 'wake-ups'))}")
     print(f"interpreter alone: {bare.strip()}")
 
 
