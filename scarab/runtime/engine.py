@@ -4,7 +4,8 @@ The order of one step is written down here and nowhere else:
 
 1. pick the earliest due event: a source's scheduled event (sources in their list
    order), then the program's own timers (``every``, ``delay``, ``history``);
-   posted events (robot links) are stamped when taken, never before the last event;
+   events from the outside world (a robot's port read when readable, events
+   posted by a source's thread) are stamped when taken, never before the last event;
 2. advance the clock to its time;
 3. record it (when recording) and push it through the program, which updates only
    the nodes the input can reach, in plan order, and returns the outputs that fired;
@@ -18,8 +19,8 @@ always receive their stop command.
 from __future__ import annotations
 
 import os
-from collections import deque
 import select
+from collections import deque
 from dataclasses import dataclass, field
 from typing import Any, Callable, Iterable, Mapping, Protocol, Sequence
 
@@ -214,7 +215,7 @@ class Engine:
         """Earliest (time, index) over sources (index >= 0) and program timers (-1)."""
         if self._changed:
             self._changed = False
-            self._due = [s.next_due() for s in self.sources]
+            self._due[:] = [s.next_due() for s in self.sources]
         best: tuple[float, int] | None = None
         i = 0
         for t in self._due:
