@@ -1,0 +1,171 @@
+"""The engine's realtime loop: one select over sources' descriptors, its timers and a wake-up pipe.
+
+Sources here are minimal: a *ready* source reading lines from a socketpair, a
+*posting* source whose thread calls ``bus.post``, and one that moves its next_due
+from a thread and calls ``bus.wake``.  Time is the wall clock, so the checks on time
+are generous bounds on behaviour (woken at once rather than at the 1 s safety cap),
+not performance figures.
+"""
+from __future__ import annotations
+
+import socket
+import threading
+import time
+
+from scarab.runtime.clock import WallClock
+from scarab.runtime.engine import Engine
+from scarab.runtime.source import Source
+
+
+class Echo:
+    """A program that outputs every input it gets, as ``seen``."""
+
+    def __init__(self, *names: str) -> None:
+        self.inputs = {n: "Int" for n in names}
+        self.log: list[tuple[float, str, int]] = []
+
+    def start(self, now):
+        return []
+
+    def push(self, name, value, now):
+        self.log.append((now, name, value))
+        return [("seen", value)]
+
+    def next_due(self):
+        return None
+
+    def fire_due(self, now):
+        return []
+
+
+class LineSource(Source):
+    """A ready source: integers, one per line, on one end of a socketpair."""
+
+    realtime = True
+    name = "lines"
+
+    def __init__(self) -> None:
+        self.ours, self.theirs = socket.socketpair()
+        self.ours.setblocking(False)
+        self.buf = b""
+        self.threads_at_ready: set[str] = set()
+
+    def provides(self):
+        return {"n": "Int"}
+
+    def waitables(self):
+        return (self.ours.fileno(),)
+
+    def ready(self, fd, now):
+        self.threads_at_ready.add(threading.current_thread().name)
+        self.buf += self.ours.recv(4096)
+        *lines, self.buf = self.buf.split(b"\n")
+        return [("n", int(x)) for x in lines if x]
+
+    def close(self, reason):
+        self.ours.close()
+        self.theirs.close()
+
+
+class Poster(Source):
+    """A thread that posts ``p`` events; the engine's select must wake for each."""
+
+    realtime = True
+    name = "poster"
+
+    def __init__(self, values, gap: float) -> None:
+        self.values, self.gap = values, gap
+
+    def provides(self):
+        return {"p": "Int"}
+
+    def open(self, bus, wanted):
+        def run():
+            for v in self.values:
+                time.sleep(self.gap)
+                bus.post("p", v)
+        threading.Thread(target=run, daemon=True).start()
+
+
+def test_ready_and_posted_events_run_in_the_engine_thread_in_time_order():
+    lines, poster, prog = LineSource(), Poster([10, 20, 30], 0.05), Echo("n", "p")
+    out = []
+    engine = Engine(prog, [lines, poster], WallClock(), [lambda t, n, v: out.append(v)])
+
+    def feed():
+        for chunk in (b"1\n2", b"\n3\n", b"4\n"):
+            time.sleep(0.04)
+            lines.theirs.sendall(chunk)
+        time.sleep(0.2)
+        engine.request_stop("fed")
+
+    threading.Thread(target=feed, daemon=True).start()
+    summary = engine.run(5.0)
+    # expect: every event once, lines in order (a line split over two reads is one
+    # event), stamps never going back, and reads done by the engine's own thread
+    assert summary.reason == "fed"
+    assert [v for _, n, v in prog.log if n == "n"] == [1, 2, 3, 4]
+    assert sorted(v for _, n, v in prog.log if n == "p") == [10, 20, 30]
+    stamps = [t for t, _, _ in prog.log]
+    assert stamps == sorted(stamps)
+    assert lines.threads_at_ready == {threading.current_thread().name}
+    assert out == [v for _, _, v in prog.log]
+
+
+def test_a_stop_from_another_thread_wakes_the_select_at_once():
+    lines = LineSource()
+    engine = Engine(Echo("n"), [lines], WallClock())
+    asked = []
+
+    def stop():
+        time.sleep(0.2)
+        asked.append(time.monotonic())
+        engine.request_stop("asked")
+
+    threading.Thread(target=stop, daemon=True).start()
+    summary = engine.run(None)  # nothing due: the engine sleeps in select, capped at 1 s
+    took = time.monotonic() - asked[0]
+    assert summary.reason == "asked"
+    assert took < 0.5, f"the stop took {took:.2f} s: the wake-up pipe did not wake the select"
+
+
+class Mover(Source):
+    """Nothing due until a thread of its own decides an event is due now (bus.wake)."""
+
+    realtime = True
+    name = "mover"
+
+    def __init__(self) -> None:
+        self.due = None
+        self.fired_at: list[float] = []
+
+    def provides(self):
+        return {"m": "Int"}
+
+    def open(self, bus, wanted):
+        self.clock = bus.clock
+
+        def later():
+            time.sleep(0.2)
+            self.due = self.clock.now()
+            bus.wake()
+
+        threading.Thread(target=later, daemon=True).start()
+
+    def next_due(self):
+        return self.due
+
+    def fire(self, now):
+        self.fired_at.append(self.clock.now())  # when it ran (``now`` is the due time)
+        self.due = None
+        return [("m", len(self.fired_at))]
+
+
+def test_a_source_that_moves_its_next_event_from_a_thread_is_served_when_it_wakes_the_engine():
+    mover, prog = Mover(), Echo("m")
+    engine = Engine(prog, [mover, LineSource()], WallClock())
+    threading.Timer(1.5, engine.request_stop, ("done",)).start()
+    engine.run(5.0)
+    # expect: fired once, right after the wake (not at the 1 s cap: ~0.2 s, well under 0.7)
+    assert [v for _, _, v in prog.log] == [1]
+    assert mover.fired_at[0] < 0.7, mover.fired_at
