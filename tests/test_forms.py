@@ -232,3 +232,26 @@ def test_a_failure_inside_a_call_s_first_argument_is_caught_at_init(run_spec):
     """, [(1, "x", 2)])
     assert out == [(1.0, "m", 1)]
     assert [(f.t, f.node, f.message) for f in program.faults] == [(0.0, "output:m", "modulo by zero")]
+
+
+def test_a_switch_over_stage_numbers_with_the_same_untils_moves_in_step(run_spec):
+    out, _ = run_spec("""
+        name: stages
+        inputs: {key: Bool}
+        signals:
+          shown:
+            switch:
+              - {value: '"start"', until: key}
+              - {value: '"running"', until: key}
+              - {value: '"done"'}
+          stage:
+            switch:
+              - {value: 0, until: key}
+              - {value: 1, until: key}
+              - {value: 2}
+        outputs: {both: "(stage, shown)"}
+    """, [(1, "key", True), (2, "key", True), (3, "key", False), (4, "key", True), (5, "key", False),
+          (6, "key", True)])
+    # expect: one long press (t=1,2) moves one stage; the next press (t=4) the next
+    assert [v for _, _, v in out] == [(1, "running"), (1, "running"), (1, "running"), (2, "done"),
+                                      (2, "done"), (2, "done")]
