@@ -136,10 +136,19 @@ def gen_specs(draw):
     sigs = []
     for i in range(draw(st.integers(1, 9))):
         name = f"s{i}"
-        kind = draw(st.sampled_from(["lift", "lift", "fold", "merge", "keep_if", "drop_repeats", "prev", "count"]))
+        kind = draw(st.sampled_from(["lift", "lift", "fold", "merge", "keep_if", "drop_repeats", "prev", "count",
+                                     "sample", "sync"]))
+        if kind == "sync" and len(avail) < 2:
+            kind = "count"  # a sync needs two signals to pair
         s = {"name": name, "kind": kind}
         if kind == "lift":
             s["expr"] = draw(reading(avail))
+        elif kind == "sample":
+            s["expr"] = draw(exprs(avail))
+            s["src"] = draw(st.sampled_from(avail))
+        elif kind == "sync":
+            # a sync gives pairs; ``name`` folds each pair into an Int: 10 * first + second
+            s["over"] = draw(st.lists(st.sampled_from(avail), min_size=2, max_size=2, unique=True))
         elif kind == "fold":
             s["over"] = draw(st.lists(st.sampled_from(avail), min_size=1, max_size=3, unique=True))
             s["init"] = draw(st.integers(-3, 3))
@@ -168,6 +177,13 @@ def spec_text(inputs, sigs, outs) -> str:
         if k == "lift":
             lines.append(f"  {s['name']}: {render(s['expr'])!r}")
             continue
+        if k == "sample":
+            lines += [f"  {s['name']}:", f"    sample: {render(s['expr'])!r}", f"    on: {s['src']}"]
+            continue
+        if k == "sync":
+            lines += [f"  {s['name']}_pair:", f"    sync: [{', '.join(s['over'])}]",
+                      f"  {s['name']}: '{s['name']}_pair[0] * 10 + {s['name']}_pair[1]'"]
+            continue
         lines.append(f"  {s['name']}:")
         if k in ("fold", "merge"):
             lines.append(f"    {k}: [{', '.join(s['over'])}]")
@@ -195,6 +211,7 @@ def reference(model, events):
     inputs, sigs, outs = model
     env = {n: (0 if init is None else init) for n, init in inputs.items()}
     failed: set[str] = set()
+    queues: dict[str, tuple[list, list]] = {}  # sync: unpaired values of each side
 
     def attempt(name, e):
         try:
@@ -205,9 +222,13 @@ def reference(model, events):
 
     for s in sigs:
         k, n = s["kind"], s["name"]
-        if k == "lift":
+        if k in ("lift", "sample"):
             ok, v = attempt(n, s["expr"])
             env[n] = v if ok else 0
+        elif k == "sync":
+            pair = env[n + "_pair"] = (env[s["over"][0]], env[s["over"][1]])
+            env[n] = 10 * pair[0] + pair[1]
+            queues[n] = ([], [])
         elif k == "fold":
             env[n] = s["init"]
         elif k == "merge":
@@ -247,6 +268,22 @@ def reference(model, events):
                 v = env[s["src"]]
             elif k == "drop_repeats" and s["src"] in fired and env[s["src"]] != env[n]:
                 v = env[s["src"]]
+            elif k == "sample" and s["src"] in fired:
+                ok, v = attempt(n, s["expr"])
+            elif k == "sync" and fired.intersection(s["over"]):
+                left, right = queues[n]
+                if left and right:  # the pair at the heads went out with an earlier event
+                    del left[0], right[0]
+                a, b = s["over"]
+                if a in fired:
+                    left.append(env[a])
+                if b in fired:
+                    right.append(env[b])
+                if not (left and right):
+                    continue
+                env[n + "_pair"] = (left[0], right[0])
+                fired.add(n + "_pair")
+                v = 10 * left[0] + right[0]
             else:
                 continue
             if ok:
