@@ -137,6 +137,7 @@ class Engine:
         self._due: list[float | None] = []
         self._receivers: list[Source] = []
         self._handlers: dict[str, Callable[[Any, float], Sequence[Output]]] = {}
+        self._timers = True  # False when the program says it has no timers (has_timers)
         self.summary = RunSummary(reason="", t_end=0.0)
         realtime = [s.name for s in self.sources if s.realtime]
         if realtime and self.clock.virtual:
@@ -189,6 +190,7 @@ class Engine:
                                if getattr(type(s), "deliver", None) is not Source.deliver]
             self._due = [s.next_due() for s in self.sources]
             self._handlers = _handlers(self.program)
+            self._timers = getattr(self.program, "has_timers", True)
             self._dispatch(0.0, self.program.start(0.0))
             reason = self._loop_realtime(duration) if realtime else self._loop_scheduled(duration)
         except KeyboardInterrupt:
@@ -222,9 +224,10 @@ class Engine:
             if t is not None and (best is None or t < best[0]):
                 best = (t, i)
             i += 1
-        t = self.program.next_due()
-        if t is not None and (best is None or t < best[0]):
-            best = (t, -1)
+        if self._timers:
+            t = self.program.next_due()
+            if t is not None and (best is None or t < best[0]):
+                best = (t, -1)
         return best
 
     def _loop_scheduled(self, duration: float | None) -> str:
@@ -236,7 +239,7 @@ class Engine:
         sources, due, program, summary = self.sources, self._due, self.program, self.summary
         handlers, recorder, dispatch = self._handlers, self.recorder, self._dispatch
         wait, program_due = self.clock.wait_until, program.next_due
-        timers = getattr(program, "has_timers", True)
+        timers = self._timers
         last = self._last_t
         events_run = 0
         try:
@@ -287,10 +290,11 @@ class Engine:
         clock = self.clock
         while self._stop_reason is None:
             nxt = self._next_scheduled()
-            if nxt is not None and nxt[0] <= clock.now() and (duration is None or nxt[0] <= duration):
+            now = clock.now()
+            if nxt is not None and nxt[0] <= now and (duration is None or nxt[0] <= duration):
                 self._run_scheduled(*nxt)
                 continue
-            if duration is not None and clock.now() >= duration:
+            if duration is not None and now >= duration:
                 self._last_t = max(self._last_t, duration)
                 return "duration"
             deadline = nxt[0] if nxt else None
@@ -336,19 +340,20 @@ class Engine:
                         pass
                     continue
                 i = owners[fd]
-                events = sources[i].ready(fd, clock.now())
+                now = clock.now()
+                events = sources[i].ready(fd, now)
                 due = self._due[i] = sources[i].next_due()
                 if due is not None and (deadline is None or due < deadline):
                     sooner = True  # the source wants the clock sooner: let the loop look
                 for name, value in events:
-                    self._run_input(name, value, deadline)
+                    self._run_input(name, value, deadline, now)
                     ran = True
             if ran or sooner:
                 return
 
-    def _run_input(self, name: str, value: Any, deadline: float | None) -> None:
-        """Stamp an event from the outside world with the clock's time and run it."""
-        t = max(self.clock.now(), self._last_t)
+    def _run_input(self, name: str, value: Any, deadline: float | None, now: float | None = None) -> None:
+        """Stamp an event from the outside world with the clock's time (``now``) and run it."""
+        t = max(self.clock.now() if now is None else now, self._last_t)
         if deadline is not None and t > deadline:
             t = max(deadline, self._last_t)
         # scheduled events due before this one run first, so order = time order
