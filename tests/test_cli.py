@@ -84,6 +84,20 @@ def test_run_a_compiled_plan(tmp_path):
     assert [json.loads(x)["value"] for x in r.stdout.splitlines()] == [1, 1, 2, 2]
 
 
+def test_a_plan_edited_after_it_was_built_is_refused(tmp_path):
+    plan = tmp_path / "c.plan.json"
+    assert scarab("build", "specs/simple_wanderer.yaml", "-o", str(plan)).returncode == 0
+    data = json.loads(plan.read_text())
+    data["params"][0]["expr"] = ["lit", [1, 2]]  # a near threshold that is a list, not an Int
+    plan.write_text(json.dumps(data))
+    r = scarab("run", str(plan), "--sim", "worlds/arena.yaml", "--duration", "1")
+    # expect: refused before anything runs, with what to do; no traceback
+    assert r.returncode == 1
+    assert r.stderr == ("error: this plan was changed after it was compiled (its digest does not match); "
+                        "compile the spec again (scarab build SPEC -o PLAN)\n")
+    assert r.stdout == ""
+
+
 def test_sim_runs_are_deterministic_and_seeded():
     args = ("run", "specs/simple_wanderer.yaml", "--sim", "worlds/arena.yaml", "--duration", "20")
     a, b = scarab(*args), scarab(*args)

@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 from scarab.compiler.api import compile_file
 from scarab.compiler.diagnostics import SpecError
 from scarab.runtime.clock import VirtualClock
-from scarab.runtime.codegen import PlanError
+from scarab.runtime.codegen import PlanError, generate, plan_digest
 from scarab.runtime.engine import Engine
 from scarab.runtime.program import Program
 from scarab.runtime.record import Recorder, ScriptedSource, read_log
@@ -511,6 +511,84 @@ def test_a_mutated_spec_gives_a_plan_or_located_diagnostics(case):
             Program(plan.ir)  # the generated Python compiles; a param may still fail at run time
         except PlanError as exc:
             assert "param" in str(exc)
+
+
+# ---- plans read from files ---------------------------------------------------------------
+_PLANS = {os.path.basename(p): json.loads(compile_file(p).to_json()) for p in BASES}
+
+
+def _positions(v, path=()):
+    """Every place in a JSON tree, as a path of keys and indices."""
+    yield path
+    if isinstance(v, dict):
+        for k in sorted(v):
+            yield from _positions(v[k], path + (k,))
+    elif isinstance(v, list):
+        for i, x in enumerate(v):
+            yield from _positions(x, path + (i,))
+
+
+JSON_LEAVES = st.one_of(st.none(), st.booleans(), st.integers(-3, 40), st.floats(allow_nan=True),
+                        st.text(max_size=8), st.just("node"), st.just(["node", 0]), st.just("__import__"))
+JSON = st.recursive(JSON_LEAVES, lambda kids: st.lists(kids, max_size=3)
+                    | st.dictionaries(st.text(max_size=4), kids, max_size=2), max_leaves=6)
+
+
+@settings(PROPS, max_examples=300)
+@given(st.sampled_from(sorted(_PLANS)), st.data())
+def test_a_corrupted_plan_is_refused_as_invalid_or_builds(name, data):
+    # expect: a plan edited by hand (its digest recomputed) gives PlanError, never a
+    # traceback from the code generator, Python that does not compile, or a failing init
+    plan = json.loads(json.dumps(_PLANS[name]))
+    places = list(_positions(plan))[1:]
+    path = data.draw(st.sampled_from(places))
+    value = data.draw(JSON)
+    note(f"{path} = {value!r}")
+    target = plan
+    for key in path[:-1]:
+        target = target[key]
+    target[path[-1]] = value
+    plan["digest"] = plan_digest(plan)  # a deliberate edit, not damage: the digest matches
+    try:
+        Program(plan)
+    except PlanError as exc:
+        assert str(exc)
+        event("PlanError")
+    else:
+        event("builds")
+
+
+def test_a_plan_cannot_smuggle_code_into_the_generated_python():
+    evil = "__import__('os').system('echo pwned')"
+    plan = json.loads(json.dumps(_PLANS["all_forms.yaml"]))
+    edits = []
+    for i, n in enumerate(plan["nodes"]):
+        if n.get("over"):
+            edits.append((("nodes", i, "over"), [evil]))
+        for key in n.get("opts", {}):
+            edits.append((("nodes", i, "opts", key), evil))
+        for key in n.get("exprs", {}):
+            edits.append((("nodes", i, "exprs", key), ["field", ["node", 0], f"x']; {evil}; y=['"]))
+            edits.append((("nodes", i, "exprs", key), ["builtin", evil]))
+            edits.append((("nodes", i, "exprs", key), ["local", evil]))
+            edits.append((("nodes", i, "exprs", key), ["bin", f"+ {evil} +", ["lit", 1], ["lit", 2]]))
+    edits.append((("reach",), {f"0 or {evil}": [0]}))
+    assert len(edits) > 20
+    for path, value in edits:
+        p = json.loads(json.dumps(plan))
+        if path[0] == "nodes":  # reached by no event: only the init pass writes the node
+            p["reach"] = {k: [j for j in r if j != path[1]] for k, r in p["reach"].items()}
+        target = p
+        for key in path[:-1]:
+            target = target[key]
+        target[path[-1]] = value
+        p["digest"] = plan_digest(p)
+        try:
+            source = generate(p)
+        except PlanError:
+            continue
+        # expect: when code is made at all, the text went in as data (a repr), never as code
+        assert evil not in source.replace(repr(evil), ""), path
 
 
 # ---- determinism ---------------------------------------------------------------------

@@ -17,6 +17,7 @@ from .builtins import BUILTINS, CONSTANTS
 from .link import Linked
 from .resolve import Deps
 from .robot import ROBOT_INPUTS
+from ..runtime.codegen import plan_digest
 
 PLAN_VERSION = 1
 TIMER_KINDS = ("every", "delay", "history")
@@ -198,11 +199,13 @@ def build_plan(linked: Linked, deps: dict[str, Deps], graph: nx.DiGraph, order: 
               "body": ir(linked.functions[g].expr.body), "loc": str(linked.functions[g].span)} for g in f_order]
     robots = sorted(("" if r is None else r) for r in linked.robots)
     profiles = {("" if r is None else r): p for r, p in linked.robots.items() if p is not None}
-    return {
+    plan = {
         "scarab_plan": PLAN_VERSION, "spec": linked.root.name, "path": spec_path,
         "params": params, "functions": funcs, "nodes": nodes, "inputs": inputs, "outputs": outputs,
         "reach": reach, "robots": robots, "robot_profiles": dict(sorted(profiles.items())),
     }
+    plan["digest"] = plan_digest(plan)
+    return plan
 
 
 def _over(refs, d: Deps) -> list[str]:

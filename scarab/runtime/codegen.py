@@ -2,12 +2,18 @@
 
 The plan's IR is checked node by node against a closed set of forms before any
 text is written, so a plan read from a file (a recording, a cached build) cannot
-smuggle code in: identifiers are generated (``V[3]``, ``l7``, ``u2``, ``r_sqrt``),
-every literal is written with ``repr`` after its type is checked, and every call goes
-to a function of ``scarab.runtime.lib.RT``.
+smuggle code in: identifiers are generated (``V[3]``, ``v3``, ``l7``, ``u2``, ``c0``,
+``r_sqrt``), every literal is written with ``repr`` after its type is checked, and every
+call goes to a function of ``scarab.runtime.lib.RT``.  A plan of the wrong shape is a
+``PlanError``, whatever part of it is wrong.
+
+How the code is made fast (fast and checked forms, explainers, locals, firing masks)
+is described in ``docs/design.md``.
 """
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 import re
 
@@ -22,6 +28,18 @@ _BIN = {"+", "-", "*", "==", "!=", "<", "<=", ">", ">=", "and", "or"}
 
 class PlanError(ValueError):
     """The plan is not one this runtime can run (corrupt, or from another version)."""
+
+
+def plan_digest(plan: dict) -> str:
+    """SHA-256 of the plan's canonical JSON, its own ``digest`` left out.
+
+    The compiler writes it into every plan; ``Program`` refuses a plan whose content
+    no longer matches it (a plan edited or damaged after it was compiled), which a
+    type error deep in an expression would otherwise show only while the robot runs.
+    """
+    body = {k: v for k, v in plan.items() if k != "digest"}
+    text = json.dumps(body, sort_keys=True, separators=(",", ":"), ensure_ascii=True)
+    return hashlib.sha256(text.encode("ascii")).hexdigest()
 
 
 def _check(cond: bool, what: str) -> None:
@@ -177,10 +195,12 @@ class _Expr:
         if op == "if":
             return f"({self(e[2])} if {self(e[1])} else {self(e[3])})"
         if op == "let":
+            _check(isinstance(e[1], list), "let bindings")
             parts = []
             for pat, val in e[1]:
                 parts += self.pat_bind(pat, self(val))
-            return f"({', '.join(parts)}, {self(e[2])})[-1]"
+            body = self(e[2])
+            return f"({', '.join(parts)}, {body})[-1]" if parts else body
         if op == "lambda":
             names, binds = self.params(e[1], "lambda parameter")
             body = self(e[2])
@@ -392,8 +412,59 @@ def _function(w: _Writer, E: _Expr, name: str, f: dict) -> None:
 def generate(plan: dict) -> str:
     """The Python source of a plan: a ``build(V, S, K, RT, fault, sched, MISSING, state)``
     function that computes the params and returns ``(init, events, explainers)``."""
+    try:
+        return _generate(plan)
+    except PlanError:
+        raise
+    except (KeyError, IndexError, TypeError, AttributeError, ValueError) as exc:
+        # a field missing or of the wrong type somewhere: not a plan this runtime made
+        raise PlanError(f"invalid plan: {exc.__class__.__name__}: {exc}") from None
+
+
+_KINDS = {"input", "lift", "output", "fold", "merge", "keep_if", "drop_repeats", "sample", "count",
+          "prev", "delay", "history", "every", "sync", "switch"}
+_OVER = {"merge": (1, None), "keep_if": (1, 1), "drop_repeats": (1, 1), "prev": (1, 1), "delay": (1, 1),
+         "history": (1, 1), "sync": (2, 2)}  # how many signals a form is over: (least, most)
+
+
+def _number(v, what: str, lo: float, hi: float) -> float:
+    _check(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and lo <= v <= hi, what)
+    return v
+
+
+def _check_node(n, i: int, count: int) -> None:
+    """A node's shape: everything of it that is written into code as other than an expression."""
+    _check(isinstance(n, dict) and n.get("id") == i, "node ids")
+    kind = n.get("kind")
+    _check(kind in _KINDS, f"node {i}: kind {kind!r}")
+    for key in ("over", "triggers", "reads"):
+        refs = n.get(key, [])
+        _check(isinstance(refs, list) and all(isinstance(r, int) and not isinstance(r, bool) and 0 <= r < count
+                                              for r in refs), f"node {i}: {key}")
+    least, most = _OVER.get(kind, (0, None))
+    over = n.get("over", [])
+    _check(len(over) >= least and (most is None or len(over) <= most), f"node {i}: over")
+    _check(isinstance(n.get("exprs", {}), dict), f"node {i}: exprs")
+    opts = n.get("opts", {})
+    _check(isinstance(opts, dict), f"node {i}: opts")
+    if kind == "every":
+        _number(opts.get("every"), f"node {i}: period", 1e-6, 1e9)
+    if kind == "delay":
+        _number(opts.get("by"), f"node {i}: delay", 0.0, 1e9)
+    if kind == "history":
+        _number(opts.get("over"), f"node {i}: window", 0.0, 1e9)
+    if kind in ("delay", "history", "sync"):
+        _check(isinstance(opts.get("max"), int) and 1 <= opts["max"] <= 10**7, f"node {i}: max")
+    if kind == "switch":
+        stages = opts.get("stages")
+        _check(isinstance(stages, int) and 1 <= stages <= len(n.get("exprs", {})), f"node {i}: stages")
+
+
+def _generate(plan: dict) -> str:
     nodes = plan["nodes"]
-    _check(isinstance(nodes, list) and all(n.get("id") == i for i, n in enumerate(nodes)), "node ids")
+    _check(isinstance(nodes, list), "nodes")
+    for i, n in enumerate(nodes):
+        _check_node(n, i, len(nodes))
     _check(isinstance(plan["params"], list) and isinstance(plan["functions"], list), "params and functions")
     E = _Expr(len(nodes), len(plan["params"]), len(plan["functions"]))
     E.funcs = plan["functions"]

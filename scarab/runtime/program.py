@@ -10,11 +10,17 @@ import heapq
 from typing import Any, Callable
 
 from . import state as _state
-from .codegen import PlanError, generate
+from .codegen import PlanError, generate, plan_digest
 from .engine import RuntimeFault
 from .lib import RT, ScarabError
 
 _SAFE_BUILTINS = {"Exception": Exception}
+
+
+def _text(v: Any) -> str:
+    if not isinstance(v, str):
+        raise TypeError(f"expected a string, got {v!r}")
+    return v
 
 
 def describe(exc: BaseException) -> str:
@@ -42,16 +48,29 @@ class Program:
     """
 
     def __init__(self, plan: dict, on_fault: Callable[[RuntimeFault], None] | None = None):
-        if plan.get("scarab_plan") != 1:
+        if not isinstance(plan, dict) or plan.get("scarab_plan") != 1:
             raise PlanError("this plan was made by another version of Scarab; compile the spec again")
+        try:
+            intact = plan.get("digest") == plan_digest(plan)
+        except (TypeError, ValueError):
+            intact = False
+        if not intact:
+            raise PlanError("this plan was changed after it was compiled (its digest does not match); "
+                            "compile the spec again (scarab build SPEC -o PLAN)")
         self.plan = plan
         self.source = generate(plan)
+        nodes = plan["nodes"]
+        try:
+            self.names = [_text(n["name"]) for n in nodes]
+            self.locs = [_text(n["loc"]) for n in nodes]
+            kinds = [_text(n["kind"]) for n in nodes]
+            self.inputs = {_text(name): _text(spec["type"]) for name, spec in plan["inputs"].items()}
+            input_ids = {name: spec["id"] for name, spec in plan["inputs"].items()}
+        except (KeyError, TypeError, AttributeError) as exc:
+            raise PlanError(f"invalid plan: {exc.__class__.__name__}: {exc}") from None
         code = compile(self.source, f"<scarab plan {plan.get('spec', '?')}>", "exec")
         ns: dict[str, Any] = {"__builtins__": _SAFE_BUILTINS}
         exec(code, ns)  # the text is generated from the checked IR only, see codegen
-        nodes = plan["nodes"]
-        self.names = [n["name"] for n in nodes]
-        self.locs = [n["loc"] for n in nodes]
         self.V: list[Any] = [None] * len(nodes)
         self.S: list[Any] = [None] * len(nodes)
         self.K: list[Any] = [None] * len(plan["params"])
@@ -64,13 +83,19 @@ class Program:
                                                   _state.MISSING, _state)
         except Exception as exc:  # building runs only the params' expressions
             raise PlanError(f"a param cannot be computed: {describe(exc)}") from None
-        self.inputs = {name: spec["type"] for name, spec in plan["inputs"].items()}
-        self._push = {name: events[spec["id"]] for name, spec in plan["inputs"].items()}
-        self._timers = {k: v for k, v in events.items() if k != "start" and nodes[k]["kind"] != "input"}
+        self._push = {}
+        for name, i in input_ids.items():
+            if not (isinstance(i, int) and i in events and kinds[i] == "input"):
+                raise PlanError(f"invalid plan: input {name!r} has no node of its own")
+            self._push[name] = events[i]
+        self._timers = {k: v for k, v in events.items() if k != "start" and kinds[k] != "input"}
         self._start = events.get("start")
         #: False when the plan has no every, delay or history: ``next_due`` is always None
         self.has_timers = bool(self._timers)
-        init(0.0)
+        try:
+            init(0.0)  # every expression that can fail is guarded: this fails only on a bad plan
+        except Exception as exc:
+            raise PlanError(f"invalid plan: its init pass failed: {describe(exc)}") from None
 
     def _fault(self, node: int, exc: BaseException, now: float) -> None:
         why = self._why.get(node)
