@@ -64,3 +64,28 @@ def test_two_robots_of_one_world_in_one_run():
         d1, d2 = distances(server)
     assert d1 > 2.0 and d2 > 2.0
     assert [s.stats.errors for s in sources] == [0, 0]
+
+
+def test_the_cli_s_defaults_fit_together_serve_then_run_over_tcp():
+    # expect: `scarab sim serve WORLD` and `scarab run SPEC --tcpip` need no other flag:
+    # the server pushes at the robot's refresh, as the sim profile (--poll 0) expects
+    import re
+    import subprocess
+
+    root = Path(__file__).resolve().parents[1]
+    serve = subprocess.Popen([sys.executable, "-m", "scarab", "sim", "serve", "worlds/arena.yaml", "--port", "0",
+                              "--duration", "20"], cwd=root, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        banner = serve.stdout.readline()
+        m = re.search(r"on 127\.0\.0\.1:(\d+) \(speed x1, pushing readings every 25 ms\)", banner)
+        assert m, banner + serve.stderr.read()
+        run = subprocess.run([sys.executable, "-m", "scarab", "run", "specs/simple_wanderer.yaml",
+                              "--tcpip", f"127.0.0.1:{m.group(1)}", "--duration", "1.5"],
+                             cwd=root, capture_output=True, text=True, timeout=60)
+    finally:
+        serve.terminate()
+        serve.wait(10)
+    assert run.returncode == 0, run.stderr
+    assert "link down" not in run.stderr and "Traceback" not in run.stderr
+    lines = run.stdout.splitlines()
+    assert len(lines) >= 20 and all('"signal": "motors"' in x for x in lines)  # ~40 readings a second

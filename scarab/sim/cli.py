@@ -34,7 +34,8 @@ def serve(
     host: str = typer.Option("127.0.0.1", help="Address to bind; anything but loopback exposes the robot."),
     port: int = typer.Option(10020, help="Port of the first robot; robot i listens on PORT + i."),
     speed: float = typer.Option(1.0, help="Simulated seconds per real second."),
-    push_ms: Optional[float] = typer.Option(None, "--push-ms", help="Send n/o/h lines unasked every N simulated ms."),
+    push_ms: float = typer.Option(25.0, "--push-ms", help="Send n/o/h lines unasked every N simulated ms "
+                                  "(25: the robot's refresh, what the sim robot profile expects; 0: only answer)."),
     seed: Optional[int] = typer.Option(None, help="Noise seed (default: the world's)."),
     duration: Optional[float] = typer.Option(None, help="Stop after this many real seconds."),
 ) -> None:
@@ -47,9 +48,12 @@ def serve(
     if speed <= 0:
         typer.echo("error: --speed must be positive", err=True)
         raise typer.Exit(2)
+    if push_ms < 0:
+        typer.echo("error: --push-ms must be 0 (no pushing) or a positive number of milliseconds", err=True)
+        raise typer.Exit(2)
     if not _is_loopback(host):
         typer.echo(f"warning: binding {host}: anyone who can reach it can drive the robot", err=True)
-    server = KheperaServer(w, host=host, port=port, speed=speed, push_ms=push_ms, seed=seed)
+    server = KheperaServer(w, host=host, port=port, speed=speed, push_ms=push_ms or None, seed=seed)
     try:
         server.start()
     except OSError as exc:
@@ -57,7 +61,8 @@ def serve(
         raise typer.Exit(1)
     for r, p in zip(server.sim.robots, server.ports):
         label = f"robot '{r.name}'" if r.name else "robot"
-        typer.echo(f"{label} of world '{w.name}' on {host}:{p} (speed x{speed:g})")
+        pushing = f", pushing readings every {push_ms:g} ms" if push_ms else ""
+        typer.echo(f"{label} of world '{w.name}' on {host}:{p} (speed x{speed:g}{pushing})")
     done = threading.Event()
     try:
         done.wait(duration)
