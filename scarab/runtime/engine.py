@@ -32,7 +32,13 @@ Sink = Callable[[float, str, Any], None]
 
 
 class Program(Protocol):
-    """An instantiated plan: state plus the generated update functions."""
+    """An instantiated plan: state plus the generated update functions.
+
+    Two optional members make the engine faster and are used when present (``Program``
+    in program.py has both): ``handler(name)``, the function ``(value, now) -> outputs``
+    that ``push(name, ...)`` calls, and ``has_timers``, False when ``next_due`` is
+    always None.
+    """
 
     #: qualified input name -> Scarab type (as text)
     inputs: Mapping[str, str]
