@@ -124,15 +124,7 @@ class Transport:
                 # one select and one read, straight on the descriptor pyserial opened:
                 # its own read() costs three more system calls per reply
                 ready, _, _ = select.select([fd], [], [], max(wait, 0.0))
-                if not ready:
-                    return b""
-                try:
-                    data = os.read(fd, 4096)
-                except BlockingIOError:
-                    return b""
-                if not data:
-                    raise LinkError(f"read from {self.url} failed: the other end closed")
-                return data
+                return self.read_ready() if ready else b""
             # no descriptor: wait in pyserial's read, in slices of the timeout set at
             # open (setting port.timeout makes an rfc2217 port renegotiate its settings)
             port = self._port
