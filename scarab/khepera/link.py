@@ -467,11 +467,16 @@ class KheperaSource(Source):
         st = self._splitter.stats
         self.stats.blank, self.stats.overflow = st.blank, st.overflow
 
+    def _read_within(self, wait: float) -> bytes | None:
+        """What the port has within ``wait`` real seconds, in one select and one read
+        (None: it did not become readable)."""
+        readable, _, _ = select.select(self._fds, (), (), wait)
+        return self._tx.read_ready() if readable else None
+
     def _read_waiting(self, now: float) -> None:
         """Take what the port holds already, without waiting (before declaring a timeout)."""
         try:
-            readable, _, _ = select.select(self._fds, (), (), 0)
-            data = self._tx.read_ready() if readable else b""
+            data = self._read_within(0)
         except (LinkError, OSError, ValueError) as exc:
             if self._broken is None:
                 self._broken, self._broken_at = str(exc), now
@@ -488,11 +493,10 @@ class KheperaSource(Source):
             if left <= 0:
                 return
             try:
-                readable, _, _ = select.select(self._fds, (), (), left)
-                if not readable:
-                    return
-                data = self._tx.read_ready()
+                data = self._read_within(left)
             except (LinkError, OSError, ValueError):
+                return
+            if data is None:
                 return
             self._feed(data, clock.now())
 
