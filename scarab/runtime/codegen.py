@@ -202,7 +202,8 @@ class _Expr:
             body = self(e[2])
             return f"({', '.join(parts)}, {body})[-1]" if parts else body
         if op == "lambda":
-            names, binds = self.params(e[1], "lambda parameter")
+            names, tuples = self.params(e[1], "lambda parameter")
+            binds = [b for pat, t in tuples for i, sub in enumerate(pat[1]) for b in self.pat_bind(sub, f"{t}[{i}]")]
             body = self(e[2])
             if binds:
                 body = f"({', '.join(binds)}, {body})[-1]"
@@ -337,24 +338,21 @@ class _Expr:
         text = self(e)
         w(f"return {text}" if target is None else "pass" if text == target else f"{target} = {text}")
 
-    def params(self, pats: list, what: str) -> tuple[list[str], list[str]]:
-        """Parameter names for ``pats``, and the walrus bindings that unpack tuple patterns."""
+    def params(self, pats: list, what: str) -> tuple[list[str], list[tuple[list, str]]]:
+        """Parameter names for ``pats``, and the tuple patterns to unpack: (pattern, name)."""
         names: list[str] = []
-        binds: list[str] = []
+        tuples: list[tuple[list, str]] = []
         for pat in pats:
+            _check(_form(pat) in ("var", "wild", "ptuple"), what)
             if pat[0] == "var":
                 _check(bool(_LOCAL.match(pat[1])), what)
                 names.append(pat[1])
                 continue
-            t = f"t{self.tmp}"
-            self.tmp += 1
+            t = self.fresh()
             names.append(t)
             if pat[0] == "ptuple":
-                for i, sub in enumerate(pat[1]):
-                    binds += self.pat_bind(sub, f"{t}[{i}]")
-            else:
-                _check(pat[0] == "wild", what)
-        return names, binds
+                tuples.append((pat, t))
+        return names, tuples
 
     def key(self, k) -> str:
         _check(isinstance(k, str) and bool(_FIELD.match(k)), "field name")
@@ -389,22 +387,11 @@ class _Writer:
 
 
 def _function(w: _Writer, E: _Expr, name: str, f: dict) -> None:
-    names: list[str] = []
-    unpack: list[tuple[str, str]] = []
-    for pat in f["params"]:
-        if pat[0] == "var":
-            _check(bool(_LOCAL.match(pat[1])), "function parameter")
-            names.append(pat[1])
-        else:
-            _check(pat[0] in ("wild", "ptuple"), "function parameter")
-            t = E.fresh()
-            names.append(t)
-            if pat[0] == "ptuple":
-                unpack.append((E.pat_target(pat), t))
+    names, tuples = E.params(f["params"], "function parameter")
     w(f"def {name}({', '.join(names)}):")
     w.depth += 1
-    for target, t in unpack:
-        w(f"{target} = {t}")
+    for pat, t in tuples:
+        w(f"{E.pat_target(pat)} = {t}")
     E.stmts(w, f["body"], None)
     w.depth -= 1
 
