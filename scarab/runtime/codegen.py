@@ -98,15 +98,16 @@ class _Expr:
     checked, over the same values: expressions are pure) to get the words.
     """
 
-    def __init__(self, n_nodes: int, n_params: int, n_funcs: int):
-        self.n_nodes, self.n_params, self.n_funcs = n_nodes, n_params, n_funcs
+    def __init__(self, n_nodes: int, n_params: int, funcs: list[dict]):
+        self.n_nodes, self.n_params = n_nodes, n_params
+        self.funcs = funcs  # the plan's user functions, for inlining
+        self.n_funcs = len(funcs)
         self.rt_used: set[str] = set()
         self.tmp = 0
         self.fast = False
         self.loc: dict[int, str] = {}  # node -> Python local holding its value in this event
         self.param_text: list[str | None] = [None] * n_params  # literal params, written inline
         self.consts: dict[str, str] = {}  # constant text -> build-level name
-        self.funcs: list[dict] = []  # the plan's user functions, for inlining
 
     def fresh(self) -> str:
         t = f"t{self.tmp}"
@@ -453,8 +454,7 @@ def _generate(plan: dict) -> str:
     for i, n in enumerate(nodes):
         _check_node(n, i, len(nodes))
     _check(isinstance(plan["params"], list) and isinstance(plan["functions"], list), "params and functions")
-    E = _Expr(len(nodes), len(plan["params"]), len(plan["functions"]))
-    E.funcs = plan["functions"]
+    E = _Expr(len(nodes), len(plan["params"]), plan["functions"])
     for i, p in enumerate(plan["params"]):
         if _is_const(p["expr"], []) and _form(p["expr"]) in ("lit", "un"):
             E.param_text[i] = E(p["expr"])
