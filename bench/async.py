@@ -20,7 +20,13 @@ own physics and rays, between the two, are left out.  Three runs of the same con
 - *thread*: the same computation in a thread of the controller's process (posting its
   result with ``bus.post``), to show what the GIL does to the controller;
 - *worker, 200x200*: the navigation planner instead (``mesh_path_cells`` on a 200 x 200
-  mesh, 20 % blocked and a wall across the middle, corner to corner) every 50 ms.
+  mesh, 20 % blocked and a wall across the middle, corner to corner) every 50 ms;
+- *..., realtime*: two of the rows again as ``scarab run --realtime`` runs them
+  (``scarab/runtime/realtime.py``: ``SCHED_FIFO`` for this process, not for the worker
+  or the busy process; the waits' last 2 ms awake).
+
+Every row freezes the collector's view of what start-up made (``gc.freeze``), as
+``scarab run`` does.  Run it as root (or with an rtprio limit) for the realtime rows.
 
 It also prints what a request would cost the tick if the worker were sent the values
 the computation reads instead of the steps: pickling a value the size of a 200 x 200
@@ -29,6 +35,7 @@ mesh (40,000 squares).  Figures in bench/README.md.
 from __future__ import annotations
 
 import argparse
+import gc
 import os
 import pickle
 import platform
@@ -45,6 +52,7 @@ from scarab.runtime.clock import WallClock  # noqa: E402
 from scarab.runtime.engine import Engine  # noqa: E402
 from scarab.runtime.executor import WorkerExecutor, failure, result  # noqa: E402
 from scarab.runtime.program import Program, describe  # noqa: E402
+from scarab.runtime.realtime import SPIN, enter_realtime  # noqa: E402
 from scarab.runtime.source import Source  # noqa: E402
 from scarab.sim import load_world, make_sim_sources  # noqa: E402
 
@@ -174,7 +182,9 @@ def one_run(plan: dict, kind: str, seconds: float) -> tuple[list, int]:
     program = Program(plan)
     world = load_world(os.path.join(ROOT, "worlds", "arena.yaml"))
     sim = make_sim_sources(world, [None], seed=1)
-    clock = WallClock(1.0)
+    rt = kind.endswith(", realtime")
+    kind = kind.removesuffix(", realtime")
+    clock = WallClock(1.0, spin=SPIN if rt else 0.0)
     marks = timed(sim[0], clock)
     extra = ([] if kind.startswith("none") else
              [ThreadExecutor(program) if kind == "thread" else WorkerExecutor(program)])
@@ -182,9 +192,16 @@ def one_run(plan: dict, kind: str, seconds: float) -> tuple[list, int]:
     engine = Engine(program, sim + extra, clock, [lambda t, n, v: results.append(v) if n == "route_out" else None])
     # "none, busy beside": no planning, and a process that only burns a processor, as the worker does
     busy = subprocess.Popen([sys.executable, "-c", "while True: pass"]) if kind == "none, busy beside" else None
+    if rt:
+        refused = enter_realtime()
+        assert refused is None, refused
+    gc.freeze()  # as scarab run does: what start-up made is never gone through by the collector
     try:
         engine.run(seconds)
     finally:
+        gc.unfreeze()
+        if rt:
+            os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
         if busy is not None:
             busy.kill()
             busy.wait()
@@ -227,7 +244,10 @@ def main() -> int:
     n = calibrate(args.work_ms)
     fold, grid = compile_text(spec("fold", n)).ir, compile_text(spec("grid", 0)).ir
     none = compile_text(spec("none", 0)).ir
-    plans = {"none": none, "none, busy beside": none, "worker": fold, "thread": fold, "worker, 200x200": grid}
+    plans = {"none": none, "none, busy beside": none, "worker": fold, "thread": fold, "worker, 200x200": grid,
+             "none, busy beside, realtime": none, "worker, 200x200, realtime": grid}
+    if os.sched_getscheduler(0) != os.SCHED_OTHER:
+        raise SystemExit("run this bench at ordinary priority: its realtime rows take it themselves")
     print(f"synthetic: {REPEAT} folds over range({n}), {compute_ms(fold):.0f} ms here, asked every 400 ms; "
           f"200x200: mesh_path_cells corner to corner, {compute_ms(grid, (0,)):.0f} ms here, asked every 50 ms; "
           f"runs of {args.seconds:g} s at real time, {args.rounds} interleaved rounds")

@@ -157,7 +157,10 @@ def run(ctx: typer.Context,
                                    help="compile the spec again when it or a module it uses is saved, and swap "
                                         "plans while it runs, keeping what is unchanged (docs/reload.md)"),
         events: bool = typer.Option(False, "--events", help="print every output event (on a robot: only changed values by default)"),
-        no_cache: bool = typer.Option(False, "--no-cache", help="compile the spec even if the plan cache has it, and do not store it")):
+        no_cache: bool = typer.Option(False, "--no-cache", help="compile the spec even if the plan cache has it, and do not store it"),
+        realtime: bool = typer.Option(False, "--realtime",
+                                      help="run the controller at real-time priority (SCHED_FIFO; root or rtprio) "
+                                           "and spend each wait's last 2 ms awake: reactions on time on a busy machine")):
     """Run a controller: on scripted inputs, in the simulator, or on a robot (--serial/--tcpip)."""
     # the options' names are RunOptions' fields; launch.py's fast path reads them (run_table.py)
     from .common import run_options
@@ -166,7 +169,7 @@ def run(ctx: typer.Context,
     opts = run_options(spec, ctx.args, inputs=inputs, sim=sim, seed=seed, duration=duration, speed=speed,
                        record=record, record_signals=record_signals, param=param, quiet=quiet,
                        dashboard=dashboard, dashboard_port=dashboard_port, dashboard_host=dashboard_host,
-                       watch=watch, events=events, no_cache=no_cache)
+                       watch=watch, events=events, no_cache=no_cache, realtime=realtime)
     raise typer.Exit(run_spec(opts))
 
 

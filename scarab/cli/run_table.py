@@ -27,6 +27,7 @@ OPTIONS = {
     '-w': ('watch', True),
     '--events': ('events', True),
     '--no-cache': ('no_cache', True),
+    '--realtime': ('realtime', True),
 }
 #: parameter -> its value when the option is not given
 DEFAULTS = {
@@ -45,4 +46,5 @@ DEFAULTS = {
     'watch': False,
     'events': False,
     'no_cache': False,
+    'realtime': False,
 }

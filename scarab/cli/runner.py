@@ -36,6 +36,8 @@ class RunOptions:
     dashboard_port: int = 8765
     dashboard_host: str = "127.0.0.1"
     watch: bool = False
+    #: real-time priority and the waits' last 2 ms awake (runtime/realtime.py)
+    realtime: bool = False
 
 
 def _err(text: str) -> None:
@@ -232,7 +234,17 @@ def run_spec(opts: RunOptions) -> int:
         raise UsageError("this spec reads inputs (" + ", ".join(sorted(given)) + ") but none are connected",
                          "give --inputs EVENTS.jsonl, --sim WORLD, or a robot (--serial PORT / --tcpip HOST:PORT)")
     realtime = any(s.realtime for s in sources)
-    clock = WallClock(opts.speed or 1.0) if (opts.speed is not None or realtime) else VirtualClock()
+    if opts.realtime and not (opts.speed is not None or realtime):
+        raise UsageError("--realtime is for runs on the wall clock, and this one runs on simulated time",
+                         "run on a robot, or give --speed 1 (with --sim or --inputs)")
+    spin = 0.0
+    if opts.realtime:
+        from ..runtime.realtime import SPIN, enter_realtime
+
+        spin, refused = SPIN, enter_realtime()
+        if refused:
+            _err(f"warning: {refused}")
+    clock = WallClock(opts.speed or 1.0, spin=spin) if (opts.speed is not None or realtime) else VirtualClock()
     if program.asyncs:  # async signals: computed off the tick, their results come in as events
         from ..runtime.executor import executor_for
 
@@ -253,7 +265,12 @@ def run_spec(opts: RunOptions) -> int:
         again = lambda spec, params: load_plan(spec, params, lint=False, cache=opts.cache)  # noqa: E731
         reloader = Reloader(engine, opts.spec, opts.params, files, again).start()
     code = 0
-    gc.enable()  # launch.py's fast path starts with it off: start-up makes no garbage worth collecting
+    # launch.py's fast path starts with the collector off: start-up makes no garbage worth
+    # collecting.  What start-up made lives as long as the run (the plan, the program, its
+    # params: a navigation mesh...): frozen, the collector's passes never go through it,
+    # which would hold up a reaction for milliseconds (bench/README.md, "Async signals")
+    gc.freeze()
+    gc.enable()
     try:
         summary = engine.run(opts.duration)
     except KeyboardInterrupt:

@@ -53,14 +53,22 @@ class VirtualClock:
 
 
 class WallClock:
-    """Real time from the monotonic clock, scaled by ``speed`` (1.0 = real time)."""
+    """Real time from the monotonic clock, scaled by ``speed`` (1.0 = real time).
+
+    ``spin``: the last ``spin`` real seconds of each wait are spent awake, looking at the
+    clock, instead of asleep (``scarab run --realtime``: a sleeping processor of a virtual
+    machine can take milliseconds to wake).  The engine's ``select`` does the same.
+    """
 
     virtual = False
 
-    def __init__(self, speed: float = 1.0, monotonic=_time.monotonic) -> None:
+    def __init__(self, speed: float = 1.0, monotonic=_time.monotonic, spin: float = 0.0) -> None:
         if speed <= 0:
             raise ValueError("speed must be positive")
+        if spin < 0:
+            raise ValueError("spin must not be negative")
         self.speed = float(speed)
+        self.spin = float(spin)
         self._monotonic = monotonic
         self._t0 = monotonic()
 
@@ -75,7 +83,13 @@ class WallClock:
             remaining = (t - self.now()) / self.speed
             if remaining <= 0:
                 return
+            if remaining <= self.spin:
+                if wake is not None and wake.is_set():
+                    return
+                _time.sleep(0)  # awake, but letting other threads have the interpreter
+                continue
+            nap = min(remaining - self.spin, 0.05)
             if wake is None:
-                _time.sleep(min(remaining, 0.05))
-            elif wake.wait(min(remaining, 0.05)):
+                _time.sleep(nap)
+            elif wake.wait(nap):
                 return

@@ -532,7 +532,7 @@ class Engine:
         reads its robots and hears a stop).
         """
         clock, posted, sources = self.clock, self._posted, self.sources
-        wake = self._pipe[0]
+        wake, spin = self._pipe[0], getattr(clock, "spin", 0.0)
         while True:
             if posted:
                 name, value = posted.popleft()
@@ -543,6 +543,8 @@ class Engine:
             timeout = 0.0 if poll else 1.0 if deadline is None else min(clock.seconds_until(deadline), 1.0)
             if deadline is not None and timeout <= 0.0:
                 return
+            if deadline is not None and spin:  # the wait's last part awake (WallClock.spin)
+                timeout = timeout - spin if timeout > spin else 0.0
             owners = {fd: i for i, s in enumerate(sources) for fd in s.waitables()}
             self._sleeping = True
             try:
