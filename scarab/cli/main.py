@@ -1,4 +1,4 @@
-"""The ``scarab`` command line: check, lint, graph, run, replay, plot, schema, sim, test."""
+"""The ``scarab`` command line: check, lint, graph, run, replay, plot, schema, sim, test, calibrate."""
 from __future__ import annotations
 
 import json
@@ -9,7 +9,7 @@ from typing import List, Optional
 import typer
 
 from ..errors import UsageError
-from . import test
+from . import calibrate, test
 from .common import parse_params as _params
 from .exits import EXIT_FAILED, guarded, reports
 
@@ -224,6 +224,7 @@ def _mount_sim() -> None:
 
 _mount_sim()
 test.mount(command)  # scarab test: scenarios (docs/scenarios.md), in a module of its own
+calibrate.mount(command)  # scarab calibrate: the IR calibrator (docs/calibration.md)
 
 
 def main() -> None:
