@@ -20,11 +20,13 @@ kinds to exit codes in one place (``scarab.cli.main``).  The kinds:
 | ``ProtocolError`` | khepera | a command that cannot be encoded |
 | ``CommandError`` | khepera | a command line the robot's side cannot parse (the simulator answers ``z``) |
 | ``OutputError`` | robots | an output value a robot cannot take (a non-finite wheel speed) |
+| ``FitError`` | robots | IR calibration pairs that no curve can be fitted to (too few, one reading) |
 | ``UnknownModel`` | robots | a robot model name that is not shipped |
 | ``ConstantsError`` | robots | a robot constant given a value of the wrong type, or unknown |
 | ``AsyncFailure`` | forms | an async signal's computation failed (reported as its runtime error) |
 | ``NavigationError`` | lib | a navigation function cannot answer (a bad argument, a negative cost) |
 | ``MapFormatError`` | lib | map text that is not ``x,y;...``; names the entry and its line:col |
+| ``CalibrationError`` | cli | ``scarab calibrate``'s run gave nothing to fit (no pairs, no sensor saw the wall) |
 
 This module imports nothing, so every layer can use it.
 """

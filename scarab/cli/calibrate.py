@@ -20,7 +20,14 @@ DEFAULT_SPEC = "specs/ir_calibration.yaml"
 
 
 class CalibrationError(ScarabError):
-    """The run gave nothing to fit (no pairs, no sensor that saw the wall)."""
+    """The run gave nothing to fit (no pairs, no sensor that saw the wall): exit code 1."""
+
+    def __init__(self, message: str, hint: str) -> None:
+        super().__init__(message)
+        self.hint = hint
+
+    def render(self) -> str:
+        return f"error: {self}\n  hint: {self.hint}"
 
 
 @dataclass
@@ -144,12 +151,15 @@ def report(got: Collected, sensors: list[int], tolerance: float, max_reading: in
     """
     from ..robots.irfit import FitError, calibrate, number
 
+    if not got.samples:
+        raise CalibrationError(f"the run recorded no pairs (it ended at {got.t_end:.1f} s)",
+                               "the calibrator records a pair every 300 ms: give it time (--duration) "
+                               "and check that the robot answers")
     try:
         cal = calibrate(got.samples, sensors, max_reading, tolerance)
     except FitError as exc:
-        raise CalibrationError(f"nothing to fit: {exc}",
-                               "the front sensors must face the wall: check the robot's position "
-                               "and that --sensors names sensors that see it") from None
+        raise CalibrationError(str(exc), "face the wall with the sensors to fit (--sensors), "
+                                         "nearer than they can see") from None
     ds = [d for d, _ in got.samples]
     lines = [f"{len(got.samples)} pairs in {got.t_end:.1f} s, distances {ds[0]:.1f} to {ds[-1]:.1f} mm"]
 
@@ -158,10 +168,11 @@ def report(got: Collected, sensors: list[int], tolerance: float, max_reading: in
         for f in (s.lin, s.exp):
             if f is None:
                 continue
-            curve = (f"d = {number(f.a)} + {number(f.b)} r" if f.kind == "lin"
+            sign = "-" if f.b < 0 else "+"
+            curve = (f"d = {number(f.a)} {sign} {number(abs(f.b))} r" if f.kind == "lin"
                      else f"d = {number(f.a)} e^({number(f.b)} r)")
             mark = "  (better)" if f is best and s.exp is not None else ""
-            lines.append(f"  {'linear' if f.kind == 'lin' else 'exponential':<12}{curve:<28}"
+            lines.append(f"  {'linear' if f.kind == 'lin' else 'exponential':<13}{curve:<30}"
                          f"RMS {f.rms:.2f} mm, max {f.max_error:.2f} mm{mark}")
 
     for s in cal.sensors:

@@ -231,7 +231,7 @@ def calibrate(samples: Sequence[tuple[float, Sequence[int]]], sensors: Sequence[
     per = tuple(_sensor(s, samples, max_reading) for s in sensors)
     fitted = [s for s in per if s.problem is None]
     if not fitted:
-        raise FitError("no sensor could be fitted: " + "; ".join(f"sensor {s.sensor} {s.problem}" for s in per))
+        raise FitError("no sensor could be fitted (" + "; ".join(f"sensor {s.sensor} {s.problem}" for s in per) + ")")
     pooled = tuple(p for s in fitted for p in s.pairs)
     together = _sensor_of(pooled)
     common = all(together.best.errors(s.pairs)[0] <= s.best.rms + tolerance for s in fitted)
