@@ -149,3 +149,22 @@ def test_on_a_robot_over_tcp_it_backs_away_fits_and_stops():
     # it stopped after about 100 mm (a sensor period of coasting at most)
     assert 100 <= truth.distance_mm <= 100 + 8 * 3 * 0.05 + 1
     assert math.isclose(truth.heading, 0.0, abs_tol=1e-6)
+
+
+def test_on_a_terminal_it_waits_for_enter_and_end_of_input_gives_up_before_anything_moves():
+    import pty
+
+    main, child = pty.openpty()
+    with KheperaServer(load_world(WORLD), port=0, push_ms=25) as server:
+        p = subprocess.Popen([sys.executable, "-m", "scarab", "calibrate", "--tcpip", f"127.0.0.1:{server.ports[0]}"],
+                             stdin=child, stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=ROOT, text=True)
+        os.close(child)
+        try:
+            os.write(main, b"\x04")  # Ctrl-D: the end of input, read once the prompt waits
+            out, err = p.communicate(timeout=60)
+        finally:
+            os.close(main)
+        moved = server.truth()[0].distance_mm
+    assert (p.returncode, out, moved) == (130, "", 0.0)
+    assert err == ("Put the robot facing a wall squarely, its front sensors 5 mm from it. It will back away slowly.\n"
+                   "Press Enter to start (Ctrl-C to give up) \ngiven up: nothing moved\n")

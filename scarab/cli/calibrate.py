@@ -127,7 +127,14 @@ def collect(spec: str, params: dict[str, str], sim: str | None, seed: int | None
         _err(f"Put the robot facing a wall squarely, its front sensors {_start_distance(plan, params)} mm "
              "from it. It will back away slowly.")
         if sys.stdin.isatty():
-            input("Press Enter to start (Ctrl-C to give up) ")
+            print("Press Enter to start (Ctrl-C to give up) ", end="", file=sys.stderr, flush=True)
+            try:
+                answered = sys.stdin.readline()
+            except KeyboardInterrupt:
+                answered = ""
+            if not answered:  # Ctrl-C or the end of input; the link is not open yet: nothing moved
+                _err("\ngiven up: nothing moved")
+                return got, 130
     try:
         summary = engine.run(duration)
     except KeyboardInterrupt:
