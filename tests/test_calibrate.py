@@ -110,6 +110,9 @@ def test_a_sensor_that_saw_nothing_is_named_in_the_report():
      "error: the run recorded no pairs (it ended at 0.2 s)\n"
      "  hint: the calibrator records a pair every 300 ms: give it time (--duration) "
      "and check that the robot answers\n"),
+    (["--sim", "worlds/calibration.yaml", "--max-dist", "4"], 1,
+     "error: no pair was recorded within 4 mm (--max-dist)\n"
+     "  hint: the nearest was at 7.4 mm: give a --max-dist beyond it\n"),
     (["--sim", "worlds/calibration.yaml", "--sensors", "2,8"], 2,
      "error: --sensors: '8' is not a sensor number (0 to 7)\n  hint: give sensor numbers with commas: --sensors 2,3\n"),
     (["--sim", "worlds/calibration.yaml", "--spec", "specs/fsm_square.yaml"], 2,
@@ -168,3 +171,11 @@ def test_on_a_terminal_it_waits_for_enter_and_end_of_input_gives_up_before_anyth
     assert (p.returncode, out, moved) == (130, "", 0.0)
     assert err == ("Put the robot facing a wall squarely, its front sensors 5 mm from it. It will back away slowly.\n"
                    "Press Enter to start (Ctrl-C to give up) \ngiven up: nothing moved\n")
+
+
+def test_max_dist_fits_only_the_nearer_pairs():
+    r = scarab("calibrate", "--sim", "worlds/calibration.yaml", "--max-dist", "30", "--sensors", "2")
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.splitlines()
+    assert lines[:2] == ["41 pairs in 12.5 s, distances 7.4 to 103.4 mm; fitted up to 30 mm",
+                         "sensor 2: 10 pairs, readings 880 to 439 at 7.4 to 28.8 mm"]

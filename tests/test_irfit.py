@@ -134,3 +134,12 @@ def test_no_sensor_to_fit_is_an_error_naming_each():
     with pytest.raises(FitError) as exc:
         calibrate([], [2])
     assert str(exc.value) == "no pairs were recorded"
+
+
+def test_max_dist_leaves_the_farther_samples_out():
+    samples = _samples({2: _linear(50, -0.05)}, [5 + 2.4 * k for k in range(16)])
+    cal = calibrate(samples, [2], max_dist=20)
+    assert max(d for d, _ in cal.sensors[0].pairs) <= 20 and len(cal.sensors[0].pairs) == 7
+    with pytest.raises(FitError) as exc:
+        calibrate(samples, [2], max_dist=4)
+    assert str(exc.value) == "no pair was recorded within 4 mm"

@@ -150,7 +150,8 @@ def collect(spec: str, params: dict[str, str], sim: str | None, seed: int | None
     return got, 1 if summary.faults else 0
 
 
-def report(got: Collected, sensors: list[int], tolerance: float, max_reading: int) -> list[str]:
+def report(got: Collected, sensors: list[int], tolerance: float, max_reading: int,
+           max_dist: float | None = None) -> list[str]:
     """The report's lines: the run, each sensor's fits and errors, and the options to use.
 
     Raises:
@@ -162,13 +163,18 @@ def report(got: Collected, sensors: list[int], tolerance: float, max_reading: in
         raise CalibrationError(f"the run recorded no pairs (it ended at {got.t_end:.1f} s)",
                                "the calibrator records a pair every 300 ms: give it time (--duration) "
                                "and check that the robot answers")
+    if max_dist is not None and all(d > max_dist for d, _ in got.samples):
+        raise CalibrationError(f"no pair was recorded within {max_dist:g} mm (--max-dist)",
+                               f"the nearest was at {min(d for d, _ in got.samples):.1f} mm: "
+                               "give a --max-dist beyond it")
     try:
-        cal = calibrate(got.samples, sensors, max_reading, tolerance)
+        cal = calibrate(got.samples, sensors, max_reading, tolerance, max_dist)
     except FitError as exc:
         raise CalibrationError(str(exc), "face the wall with the sensors to fit (--sensors), "
                                          "nearer than they can see") from None
     ds = [d for d, _ in got.samples]
-    lines = [f"{len(got.samples)} pairs in {got.t_end:.1f} s, distances {ds[0]:.1f} to {ds[-1]:.1f} mm"]
+    lines = [f"{len(got.samples)} pairs in {got.t_end:.1f} s, distances {ds[0]:.1f} to {ds[-1]:.1f} mm"
+             + (f"; fitted up to {max_dist:g} mm" if max_dist is not None else "")]
 
     def fits(s) -> None:
         best = s.best
@@ -208,6 +214,8 @@ def calibrate_command(
         sensors: str = typer.Option("2,3", "--sensors", help="the sensors to fit, with commas (those facing the wall)"),
         tolerance: float = typer.Option(1.0, "--tolerance", min=0,
                                         help="mm RMS a common fit may lose on a sensor before each gets its own"),
+        max_dist: Optional[float] = typer.Option(None, "--max-dist", min=0,
+                                                 help="fit only the pairs up to this distance (mm): the range the fit is trusted over"),
         duration: float = typer.Option(60.0, "--duration", "-d", min=0, help="stop after this many seconds at most"),
         seed: Optional[int] = typer.Option(None, "--seed", help="simulator noise seed (default: the world's)"),
         speed: Optional[float] = typer.Option(None, "--speed", help="run on the wall clock at this speed (1 = real time)"),
@@ -226,7 +234,7 @@ def calibrate_command(
     if not got.done and got.samples:
         _err(f"warning: the calibrator had not finished when the run ended at {got.t_end:.1f} s "
              "(--duration); fitting the pairs it recorded")
-    for line in report(got, chosen, tolerance, model.ir_response.max_reading):
+    for line in report(got, chosen, tolerance, model.ir_response.max_reading, max_dist):
         typer.echo(line)
 
 

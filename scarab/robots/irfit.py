@@ -215,19 +215,25 @@ def _sensor(sensor: int, samples: Sequence[tuple[float, Sequence[int]]], max_rea
 
 
 def calibrate(samples: Sequence[tuple[float, Sequence[int]]], sensors: Sequence[int],
-              max_reading: int = 1023, tolerance: float = 1.0) -> Calibration:
+              max_reading: int = 1023, tolerance: float = 1.0, max_dist: float | None = None) -> Calibration:
     """Fit both curves to each sensor's pairs, and to all of them together.
 
     ``samples`` are ``(distance mm, readings)`` as the calibrator records them.  A
     sensor's pairs are those whose reading says something: above 0 (it saw the wall)
     and below ``max_reading`` (not saturated).  ``tolerance`` (mm RMS) is how much
     worse than its own the common fit may be for a sensor, for one fit to do for all.
+    ``max_dist`` leaves out the samples farther than it (mm): the range the fit will be
+    trusted over (the robot's ``ir_max_dist``) is then fitted best.
 
     Raises:
         FitError: no sample, or no sensor could be fitted (each one's reason is given).
     """
     if not samples:
         raise FitError("no pairs were recorded")
+    if max_dist is not None:
+        samples = [(d, r) for d, r in samples if d <= max_dist]
+        if not samples:
+            raise FitError(f"no pair was recorded within {max_dist:g} mm")
     per = tuple(_sensor(s, samples, max_reading) for s in sensors)
     fitted = [s for s in per if s.problem is None]
     if not fitted:
