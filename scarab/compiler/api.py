@@ -7,12 +7,12 @@ import tempfile
 from dataclasses import dataclass, field
 from typing import Any
 
-from .diagnostics import Diagnostic, SourceCache
+from .diagnostics import Diagnostic, SourceCache, SpecError
 from .graph import build_graphs
 from .infer import infer
 from .link import link
 from .plan import build_plan
-from .resolve import resolve
+from .resolve import resolve, span_of
 
 
 @dataclass
@@ -47,6 +47,19 @@ def _display_path(path: str) -> str:
     return rel if not rel.startswith("..") else path
 
 
+def _compute_params(ir: dict, linked) -> None:
+    """Params are constants: compute them now, so one that fails is an error of the spec."""
+    from ..runtime.program import ParamError, compute_params
+
+    try:
+        compute_params(ir)
+    except ParamError as exc:
+        info = linked.params[exc.name]
+        raise SpecError(Diagnostic("error", f"param '{exc.name}' cannot be computed: {exc.reason}",
+                                   span_of(info.expr), "params are computed once, before the run starts"),
+                        linked.sources) from None
+
+
 def compile_file(path: str, params: dict[str, str] | None = None, lint: bool = True) -> Plan:
     """Compile the spec at ``path``; ``params`` overrides params with expression text.
 
@@ -59,9 +72,10 @@ def compile_file(path: str, params: dict[str, str] | None = None, lint: bool = T
     sources = SourceCache()
     linked = link(path, params, sources)
     deps = resolve(linked)
-    graph, order, p_order, f_order = build_graphs(linked, deps)
-    typed = infer(linked, deps, order, p_order, f_order)
+    graph, order, p_order, f_order, pf_order = build_graphs(linked, deps)
+    typed = infer(linked, deps, order, pf_order)
     ir = build_plan(linked, deps, graph, order, p_order, f_order, typed, path)
+    _compute_params(ir, linked)
     warnings = run_lint(linked, deps, graph, ir, typed) if lint else []
     return Plan(ir, warnings, sources, graph, dict(linked.digests))
 

@@ -31,8 +31,13 @@ def _cycle_error(g: nx.DiGraph, cycle: list[str], what: str, hint: str) -> Diagn
     return Diagnostic("error", f"{what} in a cycle: {chain}", first_span, hint, notes=notes)
 
 
-def order_graph(edges: dict[str, list[tuple[str, Span]]], nodes: list[str], what: str, hint: str, sources) -> tuple[nx.DiGraph, list[str]]:
-    """Build a graph from ``edges`` (node -> dependencies); raise on a cycle; return (graph, order)."""
+def order_graph(edges: dict[str, list[tuple[str, Span]]], nodes: list[str], what, hint: str | None,
+                sources) -> tuple[nx.DiGraph, list[str]]:
+    """Build a graph from ``edges`` (node -> dependencies); raise on a cycle; return (graph, order).
+
+    ``what`` and ``hint`` say what a cycle is; ``what`` may be a function of the cycle's
+    nodes returning both.
+    """
     g = nx.DiGraph()
     g.add_nodes_from(nodes)
     for node, ds in edges.items():
@@ -46,44 +51,51 @@ def order_graph(edges: dict[str, list[tuple[str, Span]]], nodes: list[str], what
         # find_cycle gives dependency -> user edges; present it as "user reads dependency"
         users = [u for u, _ in cyc]
         users.reverse()
-        errors.append(_cycle_error(g, users, what, hint))
+        words = what(users) if callable(what) else (what, hint)
+        errors.append(_cycle_error(g, users, *words))
     if errors:
         raise SpecError(errors, sources)
     return g, list(nx.lexicographical_topological_sort(g))
 
 
+def _param_or_function_cycle(cycle: list[str]) -> tuple[str, str]:
+    if all(c.startswith("func:") for c in cycle):
+        return ("functions call each other",
+                "recursion is not allowed, so every tick terminates: use map, filter, fold or range")
+    if all(c.startswith("param:") for c in cycle):
+        return "params depend on each other", "give one of them a value that does not mention the others"
+    return "params and functions depend on each other", "give the param a value that does not call the function"
+
+
 def build_graphs(linked: Linked, deps: dict[str, Deps]):
-    """Check params, functions and signals for cycles; return (signal graph, orders)."""
+    """Check params, functions and signals for cycles; return the signal graph and the
+    orders: signals, params, functions, and params and functions together.
+
+    Params and functions are ordered together: a param may call a function that reads
+    another param, which must then be computed (and typed) first.
+    """
     src = linked.sources
-    f_edges = {}
-    for g, info in linked.functions.items():
-        d = deps.get("func:" + g, Deps())
-        f_edges[g] = [(f, _use_span(info.expr, f) or info.span) for f in sorted(d.funcs)]
-    _, f_order = order_graph(f_edges, list(linked.functions), "functions call each other",
-                             "recursion is not allowed, so every tick terminates: use map, filter, fold or range", src)
-    # a param that calls a function depends on the params that function reads, at any depth
-    f_params: dict[str, set[str]] = {}
-    for g in f_order:
-        d = deps.get("func:" + g, Deps())
-        f_params[g] = set(d.params).union(*(f_params[f] for f in d.funcs))
-    p_edges = {}
-    for g, info in linked.params.items():
-        d = deps.get("param:" + g, Deps())
-        via = {p: _use_span(info.expr, f) or info.span for f in sorted(d.funcs) for p in f_params[f]}
-        p_edges[g] = [(p, linked.params[p].span) for p in sorted(d.params)] + sorted(via.items())
-    _, p_order = order_graph(p_edges, list(linked.params), "params depend on each other",
-                             "give one of them a value that does not mention the others", src)
+    pf_edges: dict[str, list[tuple[str, Span]]] = {}
+    for kind, table in (("param", linked.params), ("func", linked.functions)):
+        for g, info in table.items():
+            d = deps.get(f"{kind}:{g}", Deps())
+            pf_edges[f"{kind}:{g}"] = (
+                [(f"param:{p}", _use_span(info.expr, ("param", p)) or info.span) for p in sorted(d.params)]
+                + [(f"func:{f}", _use_span(info.expr, ("func", f)) or info.span) for f in sorted(d.funcs)])
+    _, pf_order = order_graph(pf_edges, list(pf_edges), _param_or_function_cycle, None, src)
+    p_order = [g[len("param:"):] for g in pf_order if g.startswith("param:")]
+    f_order = [g[len("func:"):] for g in pf_order if g.startswith("func:")]
     n_edges = {g: list(deps[g].triggers) + list(deps[g].reads) for g in linked.nodes}
     graph, order = order_graph(n_edges, list(linked.nodes), "signals depend on each other",
                                "break the cycle with 'prev' (the previous value of a signal) or keep state in a 'fold'", src)
-    return graph, order, p_order, f_order
+    return graph, order, p_order, f_order, pf_order
 
 
-def _use_span(expr, gid: str) -> Span | None:
+def _use_span(expr, ref: tuple[str, str]) -> Span | None:
     from ..dsl import ast as A
     from .resolve import span_of
 
     for n in A.walk(expr):
-        if isinstance(n, A.Name) and n.ref == ("func", gid):
+        if isinstance(n, A.Name) and n.ref == ref:
             return span_of(n)
     return None

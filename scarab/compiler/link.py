@@ -13,13 +13,14 @@ from dataclasses import dataclass, field
 from importlib import resources
 from typing import Any
 
+from .. import limits
 from ..dsl import ast as A
 from ..dsl.parser import ParseError, parse_expr
 from ..forms import BOUND, FORMS, INPUT, OUTPUT, Form
 from ..runtime.digest import text_digest
 from .diagnostics import Diagnostic, SourceCache, Span, SpecError, did_you_mean
 from .frontend import InputDef, ModuleDef, SignalDef, build_module
-from .loader import load_yaml
+from .loader import load_yaml, read_spec
 from .robot import ROBOT_INPUTS, ROBOT_OUTPUTS
 
 
@@ -126,21 +127,20 @@ class Linker:
         self.cache: dict[str, ModuleDef] = {}
         self.instances: dict[tuple, Scope] = {}
         self.populated: set[str] = set()  # modules with an instance already
-        self.stack: list[str] = []
+        self.stack: list[str] = []  # the modules being populated, the root first
+        self.use_spans: list[Span | None] = []  # where each of them is used by the one before
+        self.defined = 0  # definitions and module uses so far (limits.DEFINITIONS)
         self.linked: Linked | None = None
         self.digests: dict[str, str] = {}
+        self.read = 0  # bytes of spec text read so far (limits.SPEC_BYTES)
 
     def error(self, message: str, span: Span | None, hint: str | None = None) -> None:
         self.errors.append(Diagnostic("error", message, span, hint))
 
     def load(self, path: str) -> ModuleDef:
         if path not in self.cache:
-            try:
-                with open(path, encoding="utf-8") as fh:
-                    text = fh.read()
-            except OSError as exc:
-                raise SpecError(Diagnostic("error", f"cannot read {path}: {exc.strerror}", None,
-                                           "check the path")) from None
+            text = read_spec(path, limits.SPEC_BYTES - self.read, self.sources)
+            self.read += len(text.encode("utf-8"))
             self.digests[path] = text_digest(text)
             self.cache[path] = build_module(load_yaml(path, text, self.sources), self.sources)
         return self.cache[path]
@@ -173,7 +173,8 @@ class Linker:
             try:
                 node = parse_expr(text)
             except ParseError as exc:
-                self.error(f"--param {name}: syntax error: {exc.message}", Span(where, exc.line, exc.col), exc.hint)
+                syntax = "syntax error: " if exc.syntax else ""
+                self.error(f"--param {name}: {syntax}{exc.message}", Span(where, exc.line, exc.col), exc.hint)
                 continue
             for n in A.walk(node):
                 n.file = where
@@ -183,6 +184,10 @@ class Linker:
     def resolve_module_path(self, module: str, importer: str, span: Span) -> str | None:
         if "/" in module or module.endswith((".yaml", ".yml")):
             p = os.path.normpath(os.path.join(os.path.dirname(importer), module))
+            if os.path.isdir(p):
+                self.error(f"module '{module}' is a directory, not a file ({p})", span,
+                           "name the module's .yaml file")
+                return None
             if not os.path.isfile(p):
                 self.error(f"module file '{module}' not found (looked for {p})", span)
                 return None
@@ -193,7 +198,30 @@ class Linker:
                        did_you_mean(module, library_modules()) or ("library modules: " + ", ".join(library_modules())))
         return p
 
+    def count(self, span: Span) -> None:
+        """One more definition (or module instance); past ``limits.DEFINITIONS``, stop linking."""
+        self.defined += 1
+        if self.defined > limits.DEFINITIONS:
+            self.error(f"a spec and its modules may define at most {limits.DEFINITIONS:,} signals, inputs, outputs, "
+                       "params and functions (each use of a module counts one more)", span,
+                       "docs/limits.md lists Scarab's limits")
+            raise SpecError(self.errors, self.sources)
+
+    def cycle(self, path: str, span: Span) -> None:
+        """Report the modules from ``path`` to the use at ``span`` that uses it again."""
+        i = self.stack.index(path)
+        mods = self.stack[i:]
+        uses = self.use_spans[i + 1:] + [span]  # uses[k]: where mods[k] uses the next one
+        k = min(range(len(mods)), key=lambda j: os.path.basename(mods[j]))  # a stable start
+        mods, uses = mods[k:] + mods[:k], uses[k:] + uses[:k]
+        names = [os.path.basename(m) for m in mods]
+        notes = [f"'{a}' uses '{b}' at {u}" for a, b, u in zip(names, names[1:] + names[:1], uses)]
+        self.errors.append(Diagnostic("error", "modules use each other in a cycle: " + " -> ".join(names + names[:1]),
+                                      uses[0], "move what they share into a module of its own that both use",
+                                      notes=notes))
+
     def define(self, scope: Scope, name: str, kind: str, gid: str, span: Span) -> bool:
+        self.count(span)
         old = scope.names.get(name)
         if old is not None and old != (kind, gid):
             self.error(f"'{name}' is defined twice", span, "rename one of them, or import the module with 'as:'")
@@ -202,19 +230,24 @@ class Linker:
         return True
 
     def populate(self, mod: ModuleDef, scope: Scope, param_overrides: dict[str, tuple[A.Node, Scope]],
-                 bindings: dict[str, tuple[A.Node, Scope]], is_root: bool) -> None:
+                 bindings: dict[str, tuple[A.Node, Scope]], is_root: bool, span: Span | None = None) -> None:
         linked = self.linked
-        if mod.path in self.stack:
-            chain = " -> ".join(os.path.basename(p) for p in self.stack + [mod.path])
-            self.error(f"modules use each other in a circle: {chain}", None, "move the shared signals into a third module")
-            return
         self.stack.append(mod.path)
+        self.use_spans.append(span)
         if mod.path not in linked.modules:
             linked.modules.append(mod.path)
         for use in mod.uses:
             path = self.resolve_module_path(use.module, mod.path, use.span)
             if path is None:
                 continue
+            if path in self.stack:
+                self.cycle(path, use.span)
+                continue
+            if len(self.stack) >= limits.MODULE_DEPTH:
+                self.error(f"modules use modules more than {limits.MODULE_DEPTH} levels deep", use.span,
+                           "docs/limits.md lists Scarab's limits")
+                continue
+            self.count(use.span)
             sub = self.load(path)
             if sub.outputs:
                 first = next(iter(sub.outputs.values()))
@@ -250,7 +283,7 @@ class Linker:
                 # resolve rewrites expressions in place: each instance after the first gets its own copy
                 instance = copy.deepcopy(sub) if path in self.populated else sub
                 self.populated.add(path)
-                self.populate(instance, sub_scope, overrides, bound, is_root=False)
+                self.populate(instance, sub_scope, overrides, bound, is_root=False, span=use.span)
             if use.alias:
                 self.define(scope, use.alias, "ns", sub_scope, use.span)  # type: ignore[arg-type]
             else:
@@ -298,6 +331,7 @@ class Linker:
             for name, sig in mod.outputs.items():
                 self._output(name, sig, scope)
         self.stack.pop()
+        self.use_spans.pop()
 
     def _output(self, name: str, sig: SignalDef, scope: Scope) -> None:
         linked = self.linked
@@ -318,6 +352,7 @@ class Linker:
                 self.error(f"this spec names its robots, so '{name}' must say which: e.g. '{next(iter(robots))}.{name}'", sig.span)
                 return
             linked.robots.setdefault(None, None)
+        self.count(sig.span)
         gid = "output:" + name
         linked.nodes[gid] = NodeInfo(gid, OUTPUT.kind, scope, sig.span, sig=sig, output=name)
 

@@ -29,11 +29,49 @@ from ..robots.constants import CONSTANTS, ConstantsError, bind, values
 from .builtins import RT
 from .codegen import PlanError, generate, plan_intact
 from .engine import RuntimeFault
-from .lib import EvalError
+from .lib import EvalError, tick
 from .swap import Diff, diff
 from .typecheck import EventsError, check_value
 
 _SAFE_BUILTINS = {"Exception": Exception}
+_UNSET = object()  # a param not computed (yet)
+
+
+class ParamError(PlanError):
+    """A param whose expression fails (``reason``); ``index`` and ``name`` say which."""
+
+    def __init__(self, plan: dict, index: int, reason: str) -> None:
+        p = plan["params"][index]
+        self.index, self.name, self.reason = index, p.get("name"), reason
+        super().__init__(f"{p.get('loc')}: param '{self.name}' cannot be computed: {reason}")
+
+
+def _build(plan: dict, source: str, V: list, S: list, K: list, fault, sched, request, bound: list):
+    """Run the generated ``build`` of ``source``: the params into ``K``, then (init, events, explainers)."""
+    code = compile(source, f"<scarab plan {plan.get('spec', '?')}>", "exec")
+    ns: dict[str, Any] = {"__builtins__": _SAFE_BUILTINS}
+    exec(code, ns)  # the text is generated from the checked IR only, see codegen
+    try:
+        return ns["build"](V, S, K, RT, fault, sched, MISSING, STATE, request, bound)
+    except Exception as exc:  # building runs only the params' expressions, in order
+        failed = next((i for i, k in enumerate(K) if k is _UNSET), None)
+        if failed is None:
+            raise PlanError(f"invalid plan: building it failed: {describe(exc)}") from None
+        raise ParamError(plan, failed, describe(exc)) from None
+
+
+def compute_params(plan: dict) -> list:
+    """The values of a plan's params (the compiler's check that each can be computed).
+
+    Raises:
+        ParamError: the first param whose expression fails.
+    """
+    only = {"nodes": [], "reach": {}, "params": plan["params"], "functions": plan["functions"],
+            "constants": plan.get("constants", [])}
+    K = [_UNSET] * len(plan["params"])
+    _, bound = _bind_constants(plan, None)  # the model's figures: a profile's are known when it runs
+    _build(plan, generate(only), [], [], K, None, None, None, bound)
+    return K
 
 
 def _text(v: Any) -> str:
@@ -132,23 +170,17 @@ class Program:
         #: the robot constants the program was given (a successor gets them too)
         self.given_constants = constants
         self.constants, bound = _bind_constants(plan, constants)
-        code = compile(self.source, f"<scarab plan {plan.get('spec', '?')}>", "exec")
-        ns: dict[str, Any] = {"__builtins__": _SAFE_BUILTINS}
-        exec(code, ns)  # the text is generated from the checked IR only, see codegen
         self.V: list[Any] = [None] * len(nodes)
         self.S: list[Any] = [None] * len(nodes)
-        self.K: list[Any] = [None] * len(plan["params"])
+        self.K: list[Any] = [_UNSET] * len(plan["params"])
         self.faults: list[RuntimeFault] = []
         self.on_fault = on_fault
         self.on_request: Callable[["Program", int, int, tuple, float], None] | None = None
         self._follow: Callable[[str, float, str | None, Any], None] | None = None
         self._heap: list[tuple[float, int, int]] = []
         self._seq = 0
-        try:
-            init, events, self._why = ns["build"](self.V, self.S, self.K, RT, self._fault, self._sched,
-                                                  MISSING, STATE, self._request, bound)
-        except Exception as exc:  # building runs only the params' expressions
-            raise PlanError(f"a param cannot be computed: {describe(exc)}") from None
+        init, events, self._why = _build(plan, self.source, self.V, self.S, self.K, self._fault, self._sched,
+                                         self._request, bound)
         self._swap_init, self._swap_tick = events.pop("swap_init", None), events.pop("swap", None)
         self._push = {}
         for name, i in input_ids.items():
@@ -228,6 +260,7 @@ class Program:
         why = self._why.get(node)
         if why is not None and not isinstance(exc, EvalError):
             # the fast form failed (``xs[i]``, ``a / b``): its checked form says why in words
+            tick()  # with the work of a tick of its own, so the reason is not the tick's work
             try:
                 why()
             except EvalError as checked:
