@@ -16,6 +16,7 @@ from scarab.dsl import types as T
 from scarab.lib import mesh, points
 from scarab.runtime.builtins import BY_NAME, RT, TABLE, Builtin
 from scarab.runtime.codegen.expr import ExprWriter, may_raise
+from scarab.runtime import lib as L
 from scarab.runtime.lib import EvalError
 from scarab.runtime.values import Just
 
@@ -77,7 +78,7 @@ def instances(entry: Builtin):
     for ft in entry.types():
         vs = _vars(ft, [])
         choices = [[T.INT, T.FLOAT] if v.kind == T.NUMBER else [T.INT, T.FLOAT, T.STRING] if v.kind == T.COMPARABLE
-                   else [T.INT, T.STRING] for v in vs]
+                   else [T.STRING, T.List(T.INT)] if v.kind == T.APPENDABLE else [T.INT, T.STRING] for v in vs]
         for combo in itertools.product(*choices):
             for v, c in zip(vs, combo):
                 v.ref = c
@@ -98,10 +99,14 @@ EXTRA = {
 }
 
 
-def probe(entry: Builtin):
-    """(arguments, result or the exception raised) over the samples of the entry's type, and its EXTRA."""
+def probe(entry: Builtin, work_left: int | None = None):
+    """(arguments, result or the exception raised) over the samples of the entry's type and its
+    EXTRA, each call in a tick of its own with ``work_left`` items of work (None: a whole tick's)."""
     every = (args for params in instances(entry) for args in itertools.product(*(samples(p) for p in params)))
     for args in itertools.chain(every, EXTRA.get(entry.rt, ())):
+        L.tick()
+        if work_left is not None:
+            L._work.left = work_left
         try:
             yield args, entry.run(*args)
         except Exception as exc:  # noqa: BLE001 - what the probe looks for
@@ -136,6 +141,8 @@ def test_a_marked_entry_fails_only_with_words_and_does_fail_somewhere():
         if e.fails is None:
             continue
         errors = [r for _, r in probe(e) if isinstance(r, Exception)]
+        if e.work:  # and when the tick's work has run out
+            errors += [r for _, r in probe(e, work_left=0) if isinstance(r, Exception)]
         # expect: the mark is not stale, and every failure is an EvalError (a message for the user)
         assert errors, f"{e.rt} is marked as failing ({e.fails}) but never fails"
         assert all(isinstance(x, EvalError) for x in errors), (e.rt, {type(x).__name__ for x in errors})
@@ -183,6 +190,15 @@ def test_fast_forms_fail_exactly_when_the_checked_functions_do():
     assert checked > 1000
 
 
+def test_an_entry_that_goes_through_a_list_counts_it_and_the_others_do_not():
+    for e in TABLE:
+        counted = any(isinstance(r, EvalError) and "more than 10,000,000 list items" in str(r)
+                      for _, r in probe(e, work_left=0))
+        # expect: with no work left in the tick, exactly the entries marked as working fail for it
+        assert counted == e.work, e.rt
+        assert not e.work or e.fails is not None, e.rt
+
+
 def test_calls_of_failing_entries_are_guarded_and_others_are_not():
     for e in TABLE:
         assert may_raise(["call_rt", e.rt, [["lit", 1]]]) == (e.fails is not None), e.rt
@@ -204,12 +220,14 @@ def test_sin_of_an_infinity_is_a_runtime_fault_with_its_location(run_spec):
         signals:
           s: sin(exp(x))
           f: float(n ^ 400)
-        outputs: {s: s, f: f, text: "show(n ^ 5000)"}
+          big: n ^ 5000
+        outputs: {s: s, f: f, text: "show(n ^ 3000)", big: big}
     """, [(1, "x", 0.0), (2, "x", 1000.0), (3, "n", 10), (4, "x", 0.0)])
-    # expect: the failing signals do not fire; show writes what Python will not
-    assert [(t, n, v) for t, n, v in out if n != "s"] == [(3.0, "text", "about 10^5000")]
+    # expect: the failing signals do not fire; show writes an Int of 3,001 digits
+    assert [(t, n, v) for t, n, v in out if n != "s"] == [(3.0, "text", "1" + "0" * 3000)]
     assert [t for t, n, _ in out if n == "s"] == [1.0, 4.0]
     assert [(f.t, f.node, f.message) for f in program.faults] == [
         (2.0, "s", "sin is not defined for inf"),
+        (3.0, "big", "10^5000 has more than 4,000 digits, the most an Int may have"),
         (3.0, "f", "an Int too large for a Float (about 10^400)")]
     assert program.faults[0].location.endswith("spec.yaml:4:3")

@@ -93,7 +93,11 @@ class _IR:
                 return ["call_rt", special[n.op], [a, b]]
             if n.op == "^":
                 return ["call_rt", "fpow" if _is_float(n.type) else "ipow", [a, b]]
-            return ["bin", "+" if n.op == "++" else n.op, a, b]
+            if n.op == "++":
+                return ["call_rt", "append", [a, b]]  # bounded by limits.ITEMS
+            if n.op in ("+", "-", "*") and _is_int(n.type):
+                return ["call_rt", "fits", [["bin", n.op, a, b]]]  # bounded by limits.INT_DIGITS
+            return ["bin", n.op, a, b]
         if isinstance(n, A.UnOp):
             return ["un", n.op, self(n.operand)]
         if isinstance(n, A.Record):
@@ -110,6 +114,11 @@ class _IR:
 def _is_float(t) -> bool:
     p = T.prune(t)
     return isinstance(p, T.TCon) and p.name == "Float"
+
+
+def _is_int(t) -> bool:
+    p = T.prune(t)
+    return isinstance(p, T.TCon) and p.name == "Int"
 
 
 def zero_ir(t: T.Type):

@@ -32,6 +32,7 @@ import math
 import re
 from typing import Any, Callable, NamedTuple, Optional, Union
 
+from .. import limits
 from ..dsl import types as T
 from ..errors import ScarabError
 from ..lib import navigation
@@ -56,6 +57,7 @@ class Builtin(NamedTuple):
     twin: Callable[..., Any] | None = None  # the unchecked function a fast form calls, as ``RT["fast_<rt>"]``
     float_rt: str | None = None
     doc: str = ""
+    work: bool = False  # it goes through lists, counting their items towards the tick's work
 
     def overloads(self) -> "dict[int, Overload]":
         """The entry by number of arguments."""
@@ -100,23 +102,20 @@ def call_twin(E, entry: Builtin, args: list) -> Optional[str]:
 
 
 def _power(int_power: bool) -> FastForm:
-    """``x ^ 2`` as ``x * x``; an Int to a written power up to 10,000 as ``**``."""
+    """``x ^ 2`` as ``x * x`` (an Int square checked against the Int limit, like ``*``)."""
     def write(E, entry, args):
         if len(args) != 2 or E.form(args[1]) != "lit":
             return None
         k = args[1][1]
-        if not isinstance(k, bool) and k in (2, 2.0):
-            if E.simple(args[0]):
-                x = E(args[0])
-                return f"({x} * {x})"
-            t = E.fresh()
-            return f"(({t} := {E(args[0])}) * {t})"
-        if int_power and isinstance(k, int) and not isinstance(k, bool) and 0 <= k <= 10_000:
+        if isinstance(k, bool) or k not in (2, 2.0):
+            return None
+        if E.simple(args[0]):
             x = E(args[0])
-            if x.startswith("-"):  # a negative literal: ** binds tighter than its minus
-                x = f"({x})"
-            return f"({x} ** {k!r})"
-        return None
+            square = f"{x} * {x}"
+        else:
+            t = E.fresh()
+            square = f"({t} := {E(args[0])}) * {t}"
+        return f"{E.rt('fits')}({square})" if int_power else f"({square})"
     return write
 
 
@@ -142,13 +141,17 @@ List, Maybe, Tuple = T.List, T.Maybe, T.Tuple
 a, b = T.TVar(), T.TVar()
 number = T.TVar(kind=T.NUMBER)
 comparable = T.TVar(kind=T.COMPARABLE)
+appendable = T.TVar(kind=T.APPENDABLE)
 
 
 def _f(n: int) -> T.Type:
     return fn(*([Float] * (n + 1)))
 
 
-_APPLIES = "when the function it applies fails"
+_DIGITS = f"{limits.INT_DIGITS:,}"
+_ITEMS = f"{limits.ITEMS:,}"
+_WORK = "when the tick's work runs out"
+_APPLIES = "when the function it applies fails, " + _WORK
 
 TABLE: tuple[Builtin, ...] = (
     # math
@@ -180,42 +183,48 @@ TABLE: tuple[Builtin, ...] = (
     Builtin("floor", L.to_int(math.floor, "floor"), "floor", fn(Float, Int), "of infinity or NaN"),
     Builtin("ceil", L.to_int(math.ceil, "ceil"), "ceil", fn(Float, Int), "of infinity or NaN"),
     Builtin("truncate", L.to_int(math.trunc, "truncate"), "truncate", fn(Float, Int), "of infinity or NaN"),
-    # lists
+    # lists: what goes through one counts its items towards the tick's work (``lib.charge``)
     Builtin("len", len, "len", fn(List(a), Int)),
-    Builtin("sum", sum, "sum", fn(List(number), number), float_rt="sumf"),
-    Builtin("sumf", lambda xs: sum(xs, 0.0), type=fn(List(Float), Float)),
+    Builtin("sum", L.sum_int, "sum", fn(List(number), number), _WORK + f", or an Int of more than {_DIGITS} digits",
+            float_rt="sumf", work=True),
+    Builtin("sumf", L.sum_float, type=fn(List(Float), Float), fails=_WORK, work=True),
     Builtin("range", L.range_of, "range", (fn(Int, List(Int)), fn(Int, Int, List(Int))),
-            f"for more than {L.MAX_RANGE:,} numbers"),
-    Builtin("zip", lambda xs, ys: list(zip(xs, ys)), "zip", fn(List(a), List(b), List(Tuple(a, b)))),
-    Builtin("map", lambda f, xs: [f(x) for x in xs], "map", fn(fn(a, b), List(a), List(b)), _APPLIES),
-    Builtin("filter", lambda f, xs: [x for x in xs if f(x)], "filter", fn(fn(a, Bool), List(a), List(a)), _APPLIES),
-    Builtin("fold", L.fold, "fold", fn(fn(b, a, b), b, List(a), b), _APPLIES, doc="fold(\\acc, x -> ..., init, xs)"),
-    Builtin("any", any, "any", fn(List(Bool), Bool)),
-    Builtin("all", all, "all", fn(List(Bool), Bool)),
-    Builtin("any2", lambda f, xs: any(f(x) for x in xs), "any", fn(fn(a, Bool), List(a), Bool), _APPLIES),
-    Builtin("all2", lambda f, xs: all(f(x) for x in xs), "all", fn(fn(a, Bool), List(a), Bool), _APPLIES),
-    Builtin("reverse", lambda xs: xs[::-1], "reverse", fn(List(a), List(a))),
-    Builtin("sort", sorted, "sort", fn(List(comparable), List(comparable))),
-    Builtin("take", lambda n, xs: xs[:max(n, 0)], "take", fn(Int, List(a), List(a))),
-    Builtin("drop", lambda n, xs: xs[max(n, 0):], "drop", fn(Int, List(a), List(a))),
+            f"for more than {L.MAX_RANGE:,} numbers, " + _WORK, work=True),
+    Builtin("zip", L.linear(lambda xs, ys: list(zip(xs, ys))), "zip", fn(List(a), List(b), List(Tuple(a, b))), _WORK, work=True),
+    Builtin("map", L.map_of, "map", fn(fn(a, b), List(a), List(b)), _APPLIES, work=True),
+    Builtin("filter", L.filter_of, "filter", fn(fn(a, Bool), List(a), List(a)), _APPLIES, work=True),
+    Builtin("fold", L.fold, "fold", fn(fn(b, a, b), b, List(a), b), _APPLIES, doc="fold(\\acc, x -> ..., init, xs)", work=True),
+    Builtin("any", L.linear(any), "any", fn(List(Bool), Bool), _WORK, work=True),
+    Builtin("all", L.linear(all), "all", fn(List(Bool), Bool), _WORK, work=True),
+    Builtin("any2", L.any_of, "any", fn(fn(a, Bool), List(a), Bool), _APPLIES, work=True),
+    Builtin("all2", L.all_of, "all", fn(fn(a, Bool), List(a), Bool), _APPLIES, work=True),
+    Builtin("reverse", L.linear(lambda xs: xs[::-1]), "reverse", fn(List(a), List(a)), _WORK, work=True),
+    Builtin("sort", L.linear(sorted), "sort", fn(List(comparable), List(comparable)), _WORK, work=True),
+    Builtin("take", L.linear(lambda n, xs: xs[:max(n, 0)]), "take", fn(Int, List(a), List(a)), _WORK, work=True),
+    Builtin("drop", L.linear(lambda n, xs: xs[max(n, 0):]), "drop", fn(Int, List(a), List(a)), _WORK, work=True),
     Builtin("head", L.head, "head", fn(List(a), Maybe(a))),
     Builtin("last", L.last, "last", fn(List(a), Maybe(a))),
-    Builtin("concat", lambda xss: [x for xs in xss for x in xs], "concat", fn(List(List(a)), List(a))),
-    Builtin("member", lambda x, xs: x in xs, "member", fn(a, List(a), Bool)),
-    Builtin("indexed", lambda xs: list(enumerate(xs)), "indexed", fn(List(a), List(Tuple(Int, a)))),
+    Builtin("concat", L.concat, "concat", fn(List(List(a)), List(a)), f"for more than {_ITEMS} items, " + _WORK, work=True),
+    Builtin("member", L.linear(lambda x, xs: x in xs), "member", fn(a, List(a), Bool), _WORK, work=True),
+    Builtin("indexed", L.linear(lambda xs: list(enumerate(xs))), "indexed", fn(List(a), List(Tuple(Int, a))), _WORK, work=True),
     # maybe, strings
     Builtin("Just", Just, type=fn(a, Maybe(a))),
     Builtin("with_default", L.with_default, "with_default", fn(a, Maybe(a), a)),
     Builtin("is_just", lambda m: m is not None, "is_just", fn(Maybe(a), Bool)),
-    Builtin("show", L.show, "show", fn(a, String)),
+    Builtin("show", L.show_value, "show", fn(a, String), f"for a text of more than {_ITEMS} characters, " + _WORK, work=True),
     # the operators that can fail
     Builtin("div", L.div, None, _f(2), "by zero", inline("({0} / {1})")),
     Builtin("idiv", L.idiv, None, fn(Int, Int, Int), "by zero", inline("({0} // {1})")),
     Builtin("mod", L.mod, None, fn(number, number, number), "by zero", inline("({0} % {1})")),
-    Builtin("ipow", L.ipow, None, fn(Int, Int, Int), "to a negative or too large power", _power(int_power=True)),
+    Builtin("ipow", L.ipow, None, fn(Int, Int, Int), f"to a negative power, or past {_DIGITS} digits",
+            _power(int_power=True)),
     Builtin("fpow", L.fpow, None, _f(2), "0.0 to a negative power, or a negative number to a fractional one",
             _power(int_power=False)),
     Builtin("index", L.index, None, fn(List(a), Int, a), "out of range", inline("{0}[{1}]")),
+    # Ints computed by + - * are checked against the limit (the plan wraps them: fits(a + b))
+    Builtin("fits", L.fits, None, fn(Int, Int), f"for an Int of more than {_DIGITS} digits"),
+    Builtin("append", L.append, None, fn(appendable, appendable, appendable), f"past {_ITEMS} items, " + _WORK,
+            work=True),
 )
 
 #: what a library function that can fail says of it (docs/library.md has each one's cases)
@@ -260,3 +269,4 @@ CONSTANTS: dict[str, tuple[float, T.Type]] = {"pi": (math.pi, Float), "tau": (ma
 #: the allow-list handed to generated code: every runtime function, checked and fast
 RT: dict[str, Any] = {e.rt: e.run for e in TABLE}
 RT.update({"fast_" + e.rt: e.twin for e in TABLE if e.twin is not None})
+RT["tick"] = L.tick  # each event of a plan whose built-ins count work starts with it

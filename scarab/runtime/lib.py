@@ -7,23 +7,74 @@ with which types, and in which fast form, is the table of ``scarab.runtime.built
 from __future__ import annotations
 
 import math
+import threading
 from typing import Any, Callable
 
+from .. import limits
 from ..errors import ScarabError
 from .values import Just
 
-MAX_RANGE = 1_000_000  # lists built at run time stay bounded, so every tick terminates
+MAX_RANGE = limits.ITEMS  # lists built at run time stay bounded, so every tick terminates
+#: an Int is less than this in size (``limits.INT_DIGITS`` digits at most)
+INT_MAX = 10 ** limits.INT_DIGITS
 
 
 class EvalError(ScarabError):
     """A runtime error inside an expression (division by zero, index out of range...)."""
 
 
+# ---- the bounds of one tick ------------------------------------------------------------
+class _Work(threading.local):
+    """What is left of the current tick's work (``limits.TICK_WORK``), per thread."""
+
+    left = limits.TICK_WORK
+
+
+_work = _Work()
+
+
+def tick() -> None:
+    """Start a tick: the built-ins may go through ``limits.TICK_WORK`` list items until the next."""
+    _work.left = limits.TICK_WORK
+
+
+def charge(n: int) -> None:
+    """Count ``n`` items gone through; past the tick's work, an EvalError."""
+    left = _work.left - n
+    _work.left = left
+    if left < 0:
+        raise EvalError(f"this tick goes through more than {limits.TICK_WORK:,} list items "
+                        "(the most one tick may do)")
+
+
+def items(xs):
+    """A list or string built at run time, if it is within ``limits.ITEMS``; charged to the tick."""
+    n = len(xs)
+    if n > limits.ITEMS:
+        what = "a string of" if isinstance(xs, str) else "a list of"
+        raise EvalError(f"{what} {n:,} items is longer than the limit of {limits.ITEMS:,}")
+    charge(n)
+    return xs
+
+
+def fits(n: int) -> int:
+    """An Int computed by ``+ - *`` (or a sum), if it has at most ``limits.INT_DIGITS`` digits."""
+    if -INT_MAX < n < INT_MAX:
+        return n
+    raise EvalError(f"an Int of {number(n)} has more than {limits.INT_DIGITS:,} digits, the most an Int may have")
+
+
 def number(n) -> str:
-    """A number for a message: an Int too long to write (Python stops at 4,300 digits) by its size."""
+    """A number for a message: an Int too long to write by its size (``about 10^400``)."""
     if isinstance(n, int) and not isinstance(n, bool) and not -10**18 < n < 10**18:
-        return f"about {'-' if n < 0 else ''}10^{int(math.log10(abs(n)))}"
+        return f"about {'-' if n < 0 else ''}10^{_digits(n) - 1}"
     return repr(n)
+
+
+def _digits(n: int) -> int:
+    """How many digits ``n`` has, without writing it (Python writes at most 4,300)."""
+    d = max(1, int((abs(n).bit_length() - 1) * 0.30102999566398120) + 1)
+    return d + 1 if abs(n) >= 10 ** d else d
 
 
 def sqrt(x: float) -> float:
@@ -73,8 +124,63 @@ def max_of(xs):
 def range_of(a: int, b: int | None = None) -> list[int]:
     lo, hi = (0, a) if b is None else (a, b)
     if hi - lo > MAX_RANGE:
-        raise EvalError(f"range of {number(hi - lo)} numbers is longer than the limit of {MAX_RANGE}")
+        raise EvalError(f"range of {number(hi - lo)} numbers is longer than the limit of {MAX_RANGE:,}")
+    charge(max(hi - lo, 0))
     return list(range(lo, hi))
+
+
+# the list functions: each charges the items it goes through to the tick
+def map_of(f, xs):
+    charge(len(xs))
+    return [f(x) for x in xs]
+
+
+def filter_of(f, xs):
+    charge(len(xs))
+    return [x for x in xs if f(x)]
+
+
+def any_of(f, xs):
+    charge(len(xs))
+    return any(f(x) for x in xs)
+
+
+def all_of(f, xs):
+    charge(len(xs))
+    return all(f(x) for x in xs)
+
+
+def concat(xss):
+    charge(len(xss))
+    return items([x for xs in xss for x in xs])
+
+
+def append(a, b):
+    """``a ++ b`` (strings or lists), within ``limits.ITEMS``."""
+    if len(a) + len(b) > limits.ITEMS:
+        what = "a string of" if isinstance(a, str) else "a list of"
+        raise EvalError(f"{what} {len(a) + len(b):,} items is longer than the limit of {limits.ITEMS:,}")
+    charge(len(a) + len(b))
+    return a + b
+
+
+def linear(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """``fn`` over a list (its last argument), charged its length."""
+    def f(*args):
+        charge(len(args[-1]))
+        return fn(*args)
+    f.__name__ = getattr(fn, "__name__", "linear")
+    return f
+
+
+def sum_int(xs):
+    charge(len(xs))
+    return fits(sum(xs))
+
+
+def sum_float(xs):
+    charge(len(xs))
+    return sum(xs, 0.0)
 
 
 def wrap_angle(a: float) -> float:
@@ -128,9 +234,12 @@ def mod(a, b):
 def ipow(a: int, b: int) -> int:
     if b < 0:
         raise EvalError(f"an Int raised to a negative power ({number(a)}^{number(b)}); use Floats")
-    if b > 10_000:
-        raise EvalError(f"exponent {number(b)} is too large")
-    return a ** b
+    if a in (0, 1, -1):
+        return a ** (b % 2 + 2 if b > 1 else b)  # 0, 1 or -1 to any power: no need to compute it
+    if b > 10_000 or (abs(a).bit_length() - 1) * b * 0.30103 >= limits.INT_DIGITS:
+        raise EvalError(f"{number(a)}^{number(b)} has more than {limits.INT_DIGITS:,} digits, "
+                        "the most an Int may have")
+    return fits(a ** b)
 
 
 def fpow(a: float, b: float) -> float:
@@ -184,7 +293,13 @@ def show(v: Any) -> str:
         return number(v)
 
 
+def show_value(v: Any) -> str:
+    """``show(v)``: the text of a value, within ``limits.ITEMS`` characters."""
+    return items(show(v))
+
+
 def fold(f, init, xs):
+    charge(len(xs))
     acc = init
     for x in xs:
         acc = f(acc, x)

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from .check import PlanError, check, check_node, plan_digest, plan_intact
 from .events import write_event, write_function, write_init, write_setup
-from .expr import ExprWriter, Writer, form_of, is_const, may_raise
+from .expr import ExprWriter, Writer, form_of, is_const, may_raise, uses_work
 
 __all__ = ["generate", "PlanError", "plan_digest", "plan_intact", "may_raise"]
 
@@ -49,6 +49,7 @@ def _generate(plan: dict, swap) -> str:
     consts = plan.get("constants", [])
     check(isinstance(consts, list), "constants")
     E = ExprWriter(len(nodes), len(plan["params"]), plan["functions"], len(consts))
+    E.work = uses_work(plan["nodes"]) or uses_work(plan["functions"]) or uses_work(plan["params"])
     for i, p in enumerate(plan["params"]):
         if is_const(p["expr"], []) and form_of(p["expr"]) in ("lit", "un"):
             E.param_text[i] = E(p["expr"])
@@ -62,6 +63,8 @@ def _generate(plan: dict, swap) -> str:
         E.fast = False
         write_function(w, E, f"s_u{i}", f)
     # params, in dependency order, as closure variables of the generated functions
+    if E.work:
+        w(f"{E.rt('tick')}()")
     for i, p in enumerate(plan["params"]):
         if E.param_text[i] is None:
             w(f"k{i} = {E(p['expr'])}")

@@ -204,7 +204,7 @@ def write_init(w: Writer, E: ExprWriter, nodes: list[dict], only: "set[int] | No
     E.fast, E.loc = False, {}
     w(f"def {fname}(now):")
     w.depth += 1
-    w("pass")
+    w(f"{E.rt('tick')}()" if E.work else "pass")
     for n in nodes:
         if only is not None and n["id"] not in only:
             continue
@@ -284,6 +284,8 @@ def write_event(w: Writer, E: ExprWriter, nodes: list[dict], src: int | None, re
         raise PlanError(f"invalid plan: node {src} is not an event source")
     w(f"def {fname}(v{src}, now):" if source is not None and source.source == "input" else f"def {fname}(now):")
     w.depth += 1
+    if E.work:
+        w(f"{E.rt('tick')}()")  # a new tick: the built-ins' work is counted from here
     E.loc = {}
     saved, w.lines = w.lines, []  # the nodes' code: ``bad = 0`` goes before it when a bit is used
     if source is not None:

@@ -90,6 +90,7 @@ class ExprWriter:
         self.loc: dict[int, str] = {}  # node -> Python local holding its value in this event
         self.param_text: list[str | None] = [None] * n_params  # literal params, written inline
         self.consts: dict[str, str] = {}  # constant text -> build-level name
+        self.work = False  # the plan calls built-ins that count the tick's work: each event starts a tick
 
     def fresh(self) -> str:
         t = f"t{self.tmp}"
@@ -161,7 +162,7 @@ class ExprWriter:
                 inline = self.inline(e[1], e[2])
                 if inline is not None:
                     return inline
-            return f"{self.rt(e[1])}({', '.join(self(a) for a in e[2])})"
+            return f"{self.rt(e[1])}({', '.join(self.arg(a) for a in e[2])})"
         if op == "call":
             _check(isinstance(e[2], list), "arguments")
             if self.fast and form_of(e[1]) == "func":
@@ -206,6 +207,11 @@ class ExprWriter:
         if op in ("record", "update", "tuple", "list"):
             return self.build(e)
         raise PlanError(f"invalid plan: unknown expression form {op!r}")
+
+    def arg(self, e) -> str:
+        """An argument of a call: an operator's parentheses left out (the call's group it)."""
+        text = self(e)
+        return text[1:-1] if form_of(e) == "bin" else text
 
     def build(self, e) -> str:
         op = e[0]
@@ -332,6 +338,20 @@ class ExprWriter:
         _check(isinstance(name, str) and name in RT and bool(_FIELD.match(name)), f"runtime function {name!r}")
         self.rt_used.add(name)
         return f"r_{name}"
+
+
+def uses_work(e) -> bool:
+    """True if the IR (an expression, or any JSON holding some) calls a built-in that counts
+    the tick's work (``lib.charge``), or names one as a value."""
+    if not isinstance(e, (list, dict)):
+        return False
+    if isinstance(e, dict):
+        return any(uses_work(v) for v in e.values())
+    if e and e[0] in ("call_rt", "builtin") and len(e) > 1 and isinstance(e[1], str):
+        entry = BY_RT.get(e[1])
+        if entry is not None and entry.work:
+            return True
+    return any(uses_work(x) for x in e)
 
 
 def may_raise(e) -> bool:
