@@ -20,7 +20,7 @@ def test_yaml_syntax_error(spec_file):
           a: 1
          b: 2
     """) == (
-        "spec.yaml:4:2: error: invalid YAML: expected <block end>, but found '<block mapping start>'\n"
+        "spec.yaml:4:2: error: invalid YAML: did not find expected key\n"
         " 4 |  b: 2\n"
         "   |  ^\n"
         "  hint: check the indentation and quoting; expressions containing ': ' or starting with '{' need quotes")

@@ -113,57 +113,105 @@ def _check_characters(path: str, text: str, sources: SourceCache) -> None:
                     "remove it; inside a string, write it as an escape such as \\n or \\t")
 
 
-class _Loader(yaml.SafeLoader):
-    """SafeLoader with the spec's rules: no tags, no alias inside its own node, bounded nesting.
-
-    Dates are not a type of Scarab's: ``2024-01-02`` stays text (an expression).
-    """
+class _Resolver(yaml.resolver.Resolver):
+    """YAML 1.1's implicit types but dates: Scarab has none, so ``2024-01-02`` stays text."""
 
     yaml_implicit_resolvers = {
         k: [(tag, rx) for tag, rx in v if tag != "tag:yaml.org,2002:timestamp"]
         for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()}
 
-    def __init__(self, text: str, path: str, sources: SourceCache) -> None:
-        super().__init__(text)
-        self.path, self.sources = path, sources
-        self.depth = 0
-        self.nodes = 0
-        self.open_anchors: set[str] = set()
 
-    def compose_node(self, parent, index):
-        event = self.peek_event()
+_Parser = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml's parser when there is one: 10x faster
+
+
+def _compose(text: str, path: str, sources: SourceCache) -> yaml.Node | None:
+    """The one document of ``text`` as YAML nodes, built from the parser's events.
+
+    The spec's rules are checked as the events come: no tags, no alias inside the node
+    it names, nesting within ``limits.YAML_DEPTH``; PyYAML's composer would recurse
+    once per level and follow nothing of them.
+    """
+    resolver = _Resolver()
+    anchors: dict[str, yaml.Node] = {}
+    open_anchors: set[str] = set()
+    stack: list[list] = []  # the collections being built: [node, its anchor, a mapping's key waiting for its value]
+    root: yaml.Node | None = None
+    documents = 0
+
+    def fail(message: str, mark, hint: str) -> SpecError:
+        return _fail(message, _mark_span(path, mark), sources, hint)
+
+    def add(node: yaml.Node) -> None:
+        nonlocal root
+        if not stack:
+            root = node
+            return
+        top = stack[-1]
+        if isinstance(top[0], yaml.SequenceNode):
+            top[0].value.append(node)
+        elif top[2] is None:
+            top[2] = node
+        else:
+            top[0].value.append((top[2], node))
+            top[2] = None
+
+    for event in yaml.parse(text, Loader=_Parser):
+        if isinstance(event, yaml.DocumentStartEvent):
+            documents += 1
+            if documents > 1:
+                raise fail("a spec is one YAML document", event.start_mark, "remove the '---' that starts another")
+            continue
         if isinstance(event, yaml.AliasEvent):
-            if event.anchor in self.open_anchors:
-                raise _fail(f"the alias *{event.anchor} is inside the node it names", _mark_span(self.path, event.start_mark),
-                            self.sources, "a value cannot contain itself")
-            return super().compose_node(parent, index)
-        tag = getattr(event, "tag", None)
+            if event.anchor in open_anchors:
+                raise fail(f"the alias *{event.anchor} is inside the node it names", event.start_mark,
+                           "a value cannot contain itself")
+            if event.anchor not in anchors:
+                raise fail(f"the alias *{event.anchor} names no anchor", event.start_mark,
+                           f"write &{event.anchor} before the value it names")
+            add(anchors[event.anchor])
+            continue
+        if isinstance(event, (yaml.SequenceEndEvent, yaml.MappingEndEvent)):
+            node, anchor, _ = stack.pop()
+            open_anchors.discard(anchor)
+            node.end_mark = event.end_mark
+            add(node)
+            continue
+        if not isinstance(event, yaml.NodeEvent):
+            continue  # stream and document ends
+        tag = event.tag
         if tag not in (None, "!"):
             tag = tag.replace("tag:yaml.org,2002:", "!!", 1)
-            raise _fail(f"YAML tag '{tag}' has no meaning in a spec", _mark_span(self.path, event.start_mark),
-                        self.sources, "remove the tag; quote a value to make it text")
-        self.nodes += 1
-        if isinstance(event, (yaml.MappingStartEvent, yaml.SequenceStartEvent)) and self.depth >= limits.YAML_DEPTH:
-            raise _fail(f"mappings and lists nest more than {limits.YAML_DEPTH} levels deep here",
-                        _mark_span(self.path, event.start_mark), self.sources,
-                        "a spec this deep is not meant to be written; split it into signals")
+            raise fail(f"YAML tag '{tag}' has no meaning in a spec", event.start_mark,
+                       "remove the tag; quote a value to make it text")
+        if event.anchor is not None and event.anchor in anchors:
+            raise fail(f"the anchor &{event.anchor} is defined twice", event.start_mark, "give each anchor its own name")
+        if isinstance(event, yaml.ScalarEvent):
+            node = yaml.ScalarNode(resolver.resolve(yaml.ScalarNode, event.value, event.implicit), event.value,
+                                   event.start_mark, event.end_mark, event.style)
+            if event.anchor is not None:
+                anchors[event.anchor] = node
+            add(node)
+            continue
+        if len(stack) >= limits.YAML_DEPTH:
+            raise fail(f"mappings and lists nest more than {limits.YAML_DEPTH} levels deep here", event.start_mark,
+                       "a spec this deep is not meant to be written; split it into signals")
+        if isinstance(event, yaml.SequenceStartEvent):
+            node = yaml.SequenceNode("tag:yaml.org,2002:seq", [], event.start_mark, None, event.flow_style)
+        else:
+            node = yaml.MappingNode("tag:yaml.org,2002:map", [], event.start_mark, None, event.flow_style)
         if event.anchor is not None:
-            self.open_anchors.add(event.anchor)
-        self.depth += 1
-        try:
-            return super().compose_node(parent, index)
-        finally:
-            self.depth -= 1
-            self.open_anchors.discard(event.anchor)
+            anchors[event.anchor] = node
+            open_anchors.add(event.anchor)
+        stack.append([node, event.anchor, None])
+    return root
 
 
 def load_yaml(path: str, text: str, sources: SourceCache) -> Document:
     """Parse ``text`` (the contents of ``path``) into a Document, or raise SpecError."""
     sources.add(path, text)
     _check_characters(path, text, sources)
-    loader = _Loader(text, path, sources)
     try:
-        root = loader.get_single_node()
+        root = _compose(text, path, sources)
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         span = Span(path, mark.line + 1, mark.column + 1) if mark else Span(path, 1, 1)
@@ -173,14 +221,12 @@ def load_yaml(path: str, text: str, sources: SourceCache) -> Document:
                        hint="check the indentation and quoting; expressions containing ': ' or starting with '{' need quotes"),
             sources,
         ) from None
-    finally:
-        loader.dispose()
     doc = Document(path, None, {}, {})
     if root is None:
         doc.data = {}
         doc.spans[()] = Span(path, 1, 1)
         return doc
-    doc.data = _Converter(doc, LINE_BREAK.split(text), loader, sources).convert(root, ())
+    doc.data = _Converter(doc, LINE_BREAK.split(text), sources).convert(root, ())
     return doc
 
 
@@ -190,8 +236,9 @@ _INT = re.compile(r"[-+]?[0-9_]+")
 class _Converter:
     """YAML nodes to plain data, counting nodes as aliases expand them (``limits.YAML_NODES``)."""
 
-    def __init__(self, doc: Document, lines: list[str], loader: _Loader, sources: SourceCache) -> None:
-        self.doc, self.lines, self.loader, self.sources = doc, lines, loader, sources
+    def __init__(self, doc: Document, lines: list[str], sources: SourceCache) -> None:
+        self.doc, self.lines, self.sources = doc, lines, sources
+        self.constructor = yaml.constructor.SafeConstructor()
         self.nodes = 0
 
     def convert(self, node: yaml.Node, at: Path) -> Any:
@@ -225,7 +272,7 @@ class _Converter:
             value: Any = text  # the expression parser says it is too long, like for any Int literal
         else:
             try:
-                value = self.loader.construct_object(node, deep=True)
+                value = self.constructor.construct_object(node, deep=True)
             except (ValueError, OverflowError):  # a number too long for Python to read (1:2:<5,000 digits>)
                 value = text
         style = node.style
