@@ -13,7 +13,7 @@ SPEC_BYTES = 1_000_000
 #: how deeply YAML mappings and lists nest in a spec
 YAML_DEPTH = 64
 #: YAML nodes in a spec, each use of an alias (``*name``) counting its whole value again
-YAML_NODES = 200_000
+YAML_NODES = 100_000
 #: signals, inputs, outputs, params and functions of a spec and its modules together
 DEFINITIONS = 10_000
 #: how deeply ``use:`` chains of modules nest
@@ -21,8 +21,8 @@ MODULE_DEPTH = 32
 #: how deeply an expression nests (operators, calls, brackets, if, let, lambda); a
 #: record or list written in YAML counts its levels too
 EXPR_DEPTH = 64
-#: nodes of an expression once the functions it calls are written out in place
-EXPANDED_SIZE = 1_000_000
+#: tokens in the expressions of a spec and its modules (names, numbers, operators...)
+TOKENS = 200_000
 
 #: digits of an Int (|n| < 10^4000), written or computed
 INT_DIGITS = 4_000

@@ -7,6 +7,7 @@ character.  Nothing is resolved yet: names are still text.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -71,6 +72,12 @@ class ModuleDef:
     functions: dict[str, tuple[A.Node, Span]] = field(default_factory=dict)
     signals: dict[str, SignalDef] = field(default_factory=dict)
     outputs: dict[str, SignalDef] = field(default_factory=dict)
+    tokens: int = 0  # how many tokens its expressions have (limits.TOKENS)
+
+
+_PLAIN = 10 ** 18  # an Int of fewer digits goes through literal(), a longer one through the parser (its limit)
+#: what the expression grammar reads as one token, near enough to count them
+_TOKEN = re.compile(r'[A-Za-z0-9_.]+|"(?:[^"\\\n]|\\.)*"|\S')
 
 
 def _relocate(node: A.Node, doc: Document, at: Path) -> A.Node:
@@ -106,9 +113,11 @@ def _patterns(n: A.Node):
 class Frontend:
     """Builds a ModuleDef from a Document, collecting every diagnostic it can."""
 
-    def __init__(self, doc: Document, sources: SourceCache):
+    def __init__(self, doc: Document, sources: SourceCache, tokens: int = limits.TOKENS):
         self.doc, self.sources = doc, sources
         self.errors: list[Diagnostic] = []
+        self.tokens_left = tokens  # of limits.TOKENS, what the spec's other files left
+        self.tokens = 0
 
     def error(self, message: str, at: Path | Span | None, hint: str | None = None) -> None:
         span = at if isinstance(at, Span) or at is None else self.doc.span(at)
@@ -146,16 +155,14 @@ class Frontend:
                 items.append(sub)
             node = A.ListExpr(items)
         else:
-            if isinstance(value, bool):
-                text = "True" if value else "False"
-            elif isinstance(value, float) and not math.isfinite(value):
+            if isinstance(value, float) and not math.isfinite(value):
                 self.error("a Float in a spec must be a finite number, at most about 1.8e308", at,
                            "infinity and NaN can be computed (exp(1000.0)), not written")
                 return None
-            elif isinstance(value, (int, float)):
-                text = repr(value)
-            else:
-                text = str(value)
+            if isinstance(value, (bool, float)) or isinstance(value, int) and -_PLAIN < value < _PLAIN:
+                return self.literal(value, at)  # what parsing its text would give, without the parser
+            text = str(value)
+            self.count_tokens(text, at)
             try:
                 return _relocate(parse_expr(text, limits.EXPR_DEPTH - depth), self.doc, at)
             except ParseError as exc:
@@ -167,6 +174,33 @@ class Frontend:
         node.file = self.doc.path
         node.line, node.col, node.end_line, node.end_col = span.line, span.col, span.end_line or span.line, span.end_col or span.col
         return node
+
+    def literal(self, value: bool | int | float, at: Path) -> A.Node:
+        """A number or a bool YAML read, as the AST its text parses to (``-2`` is a minus of ``2``)."""
+        pos = self.doc.scalars.get(at)
+        here = (lambda c: pos.at(1, c)) if pos is not None else (lambda c: (self.doc.span(at).line, c))
+        text = repr(value)
+        node: A.Node = A.Lit(abs(value) if text.startswith("-") else value)
+        node.line, node.col = here(2 if text.startswith("-") else 1)
+        node.end_line, node.end_col = here(len(text) + 1)
+        if text.startswith("-"):
+            node = A.UnOp("-", node)
+            node.line, node.col = here(1)
+            node.end_line, node.end_col = here(len(text) + 1)
+        for n in A.walk(node):
+            n.file = self.doc.path
+        self.count_tokens(text, at)
+        return node
+
+    def count_tokens(self, text: str, at: Path) -> None:
+        """Count an expression's tokens; past ``limits.TOKENS`` for the spec, stop reading it."""
+        n = len(_TOKEN.findall(text))
+        self.tokens += n
+        self.tokens_left -= n
+        if self.tokens_left < 0:
+            self.error(f"a spec and its modules may have at most {limits.TOKENS:,} tokens in their expressions",
+                       at, "docs/limits.md lists Scarab's limits")
+            raise SpecError(self.errors, self.sources)
 
     def ref(self, value: Any, at: Path) -> tuple[str, Span] | None:
         """A signal name written where a form expects one."""
@@ -391,6 +425,10 @@ class Frontend:
         return seconds
 
 
-def build_module(doc: Document, sources: SourceCache) -> ModuleDef:
-    """Validate and parse one spec Document; raise SpecError with every problem found."""
-    return Frontend(doc, sources).build()
+def build_module(doc: Document, sources: SourceCache, tokens: int = limits.TOKENS) -> ModuleDef:
+    """Validate and parse one spec Document whose expressions may have ``tokens`` tokens;
+    raise SpecError with every problem found."""
+    front = Frontend(doc, sources, tokens)
+    mod = front.build()
+    mod.tokens = front.tokens
+    return mod

@@ -133,6 +133,7 @@ class Linker:
         self.linked: Linked | None = None
         self.digests: dict[str, str] = {}
         self.read = 0  # bytes of spec text read so far (limits.SPEC_BYTES)
+        self.tokens = 0  # tokens of expressions read so far (limits.TOKENS)
 
     def error(self, message: str, span: Span | None, hint: str | None = None) -> None:
         self.errors.append(Diagnostic("error", message, span, hint))
@@ -142,7 +143,9 @@ class Linker:
             text = read_spec(path, limits.SPEC_BYTES - self.read, self.sources)
             self.read += len(text.encode("utf-8"))
             self.digests[path] = text_digest(text)
-            self.cache[path] = build_module(load_yaml(path, text, self.sources), self.sources)
+            mod = build_module(load_yaml(path, text, self.sources), self.sources, limits.TOKENS - self.tokens)
+            self.tokens += mod.tokens
+            self.cache[path] = mod
         return self.cache[path]
 
     def link(self, path: str, overrides: dict[str, str]) -> Linked:
