@@ -177,6 +177,7 @@ def test_fast_forms_fail_exactly_when_the_checked_functions_do():
                 continue
             for E, text in _fast_forms(e, args):
                 env = {f"r_{name}": RT[name] for name in E.rt_used}
+                env.update({name: eval(const, {"__builtins__": {}}) for const, name in E.consts.items()})  # noqa: S307
                 env.update({f"l{i}": a for i, a in enumerate(args)})
                 try:
                     got = eval(text, {"__builtins__": {}}, env)  # noqa: S307 - text made by the code generator

@@ -28,6 +28,7 @@ class _IR:
     def __init__(self, ids: dict[str, int], params: dict[str, int], funcs: dict[str, int],
                  consts: dict[tuple[str, str], int]):
         self.ids, self.params, self.funcs, self.consts = ids, params, funcs, consts
+        self.in_arith = False  # translating an operand of Int + - *
 
     def pat(self, p: A.Node):
         if isinstance(p, A.PName):
@@ -36,7 +37,35 @@ class _IR:
             return ["wild"]
         return ["ptuple", [self.pat(i) for i in p.items]]
 
+    def int_arith(self, n: A.BinOp, a, b):
+        """Int ``+ - *``, bounded by ``limits.INT_DIGITS``: ``fits`` checks the result.
+
+        A product of two values that are not written numbers is checked at once (squaring
+        doubles the digits); the rest is checked where its chain of ``+ - *`` ends, since
+        inside one each step adds at most a digit or a written number's digits.
+        """
+        e = ["bin", n.op, a, b]
+        if n.op == "*" and not (_written(n.left) or _written(n.right)):
+            return ["call_rt", "fits", [e]]
+        if self.in_arith:
+            return e
+        return ["call_rt", "fits", [e]]
+
     def __call__(self, n: A.Node):
+        if isinstance(n, A.BinOp) and n.op in ("+", "-", "*") and _is_int(n.type):
+            outer, self.in_arith = self.in_arith, True  # the operands are inside the chain
+            try:
+                a, b = self(n.left), self(n.right)
+            finally:
+                self.in_arith = outer
+            return self.int_arith(n, a, b)
+        outer, self.in_arith = self.in_arith, False  # anything else ends a chain
+        try:
+            return self.ir(n)
+        finally:
+            self.in_arith = outer
+
+    def ir(self, n: A.Node):
         if isinstance(n, A.Lit):
             v = n.value
             if isinstance(v, int) and not isinstance(v, bool) and isinstance(T.prune(n.type), T.TCon) and T.prune(n.type).name == "Float":
@@ -95,8 +124,6 @@ class _IR:
                 return ["call_rt", "fpow" if _is_float(n.type) else "ipow", [a, b]]
             if n.op == "++":
                 return ["call_rt", "append", [a, b]]  # bounded by limits.ITEMS
-            if n.op in ("+", "-", "*") and _is_int(n.type):
-                return ["call_rt", "fits", [["bin", n.op, a, b]]]  # bounded by limits.INT_DIGITS
             return ["bin", n.op, a, b]
         if isinstance(n, A.UnOp):
             return ["un", n.op, self(n.operand)]
@@ -114,6 +141,11 @@ class _IR:
 def _is_float(t) -> bool:
     p = T.prune(t)
     return isinstance(p, T.TCon) and p.name == "Float"
+
+
+def _written(n: A.Node) -> bool:
+    """A number written in the spec (``2``, ``-3``)."""
+    return isinstance(n, A.Lit) or isinstance(n, A.UnOp) and n.op == "-" and isinstance(n.operand, A.Lit)
 
 
 def _is_int(t) -> bool:

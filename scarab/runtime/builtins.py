@@ -119,6 +119,15 @@ def _power(int_power: bool) -> FastForm:
     return write
 
 
+def _fits(E, entry, args) -> Optional[str]:
+    """``fits(x)`` inline: ``x`` when within the Int limit, else the checked call (which fails)."""
+    if len(args) != 1:
+        return None
+    t = E.fresh()
+    lo, hi = E.const(f"-10 ** {limits.INT_DIGITS}"), E.const(f"10 ** {limits.INT_DIGITS}")
+    return f"({t} if {lo} < ({t} := {E.arg(args[0])}) < {hi} else {E.rt('fits')}({t}))"
+
+
 def _pick(op: str) -> FastForm:
     """``min(a, b)``/``max(a, b)`` of two cheap operands, inline."""
     def write(E, entry, args):
@@ -221,8 +230,8 @@ TABLE: tuple[Builtin, ...] = (
     Builtin("fpow", L.fpow, None, _f(2), "0.0 to a negative power, or a negative number to a fractional one",
             _power(int_power=False)),
     Builtin("index", L.index, None, fn(List(a), Int, a), "out of range", inline("{0}[{1}]")),
-    # Ints computed by + - * are checked against the limit (the plan wraps them: fits(a + b))
-    Builtin("fits", L.fits, None, fn(Int, Int), f"for an Int of more than {_DIGITS} digits"),
+    # Ints computed by + - * are checked against the limit (the plan wraps them: fits(a * b + c))
+    Builtin("fits", L.fits, None, fn(Int, Int), f"for an Int of more than {_DIGITS} digits", _fits),
     Builtin("append", L.append, None, fn(appendable, appendable, appendable), f"past {_ITEMS} items, " + _WORK,
             work=True),
 )

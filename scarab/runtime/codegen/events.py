@@ -26,13 +26,18 @@ from .check import PlanError
 from .expr import ExprWriter, Writer, count_reads, may_raise, nodes_read
 
 
+def _bits(m: int) -> str:
+    """A mask as Python text: in hex past 64 bits (a long decimal takes quadratic time to read and write)."""
+    return str(m) if m < 1 << 64 else hex(m)
+
+
 def fires(m: "bool | int") -> str:
     """Python for "fired" given a firing mask."""
     if m is True:
         return "True"
     if m & (m - 1) == 0:  # one bit
-        return f"not bad & {m}"
-    return f"bad & {m} != {m}"
+        return f"not bad & {_bits(m)}"
+    return f"bad & {_bits(m)} != {_bits(m)}"
 
 
 @contextmanager
@@ -134,7 +139,7 @@ class EventCode(NodeCode):
         super().__init__(w, E, n)
         self.v = f"v{self.j}"
         self.reload = f"{self.v} = {self.V}"
-        self.miss = ([f"bad |= {own}"] if own else []) + [self.reload]
+        self.miss = ([f"bad |= {_bits(own)}"] if own else []) + [self.reload]
         self.risky = risky  # some expression of the node can fail
         self._fire, self._explain = fire, explain
 
