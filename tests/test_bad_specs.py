@@ -157,7 +157,7 @@ def test_an_alias_bomb_stops_at_the_node_limit(spec_file):
         f"  a{i}: &a{i} [{', '.join([f'*a{i - 1}'] * 9)}]\n" for i in range(1, 9))
     text = message(spec_file, f"name: a\nparams:\n  {bomb}")
     assert text.splitlines()[0].endswith(
-        "error: this spec has more than 200,000 YAML nodes (aliases count their whole value)")
+        "error: this spec has more than 100,000 YAML nodes (aliases count their whole value)")
     assert text.splitlines()[-1] == "  hint: use params and functions to share values"
 
 
