@@ -372,3 +372,30 @@ def test_the_motors_record_misspelt(spec_file):
         "spec.yaml:3:12: error: type mismatch: 'motors' (wheel speeds) must be {left: number, right: number}, "
         "but it is {left: number, rigth: number} (field 'rigth' is not in {left: number, right: number})")
     assert text.splitlines()[-1] == "  hint: did you mean 'right'?"
+
+
+# ---- found by tests/fuzzing.py -------------------------------------------------------------
+def test_an_equals_sign_is_text_not_a_yaml_value_tag(spec_file):
+    # SafeLoader resolves a bare '=' to a tag it cannot construct: a ConstructorError before
+    assert message(spec_file, "name: =\n").splitlines()[0] == (
+        "spec.yaml:1:7: error: 'name': string should match pattern '^[A-Za-z][A-Za-z0-9_-]*$'")
+
+
+def test_a_duration_past_every_float(spec_file):
+    assert message(spec_file, "name: a\nsignals:\n  t: {every: " + "9" * 400 + "}\noutputs: {y: t}\n") \
+        .splitlines()[0] == ("spec.yaml:3:14: error: 'every' must be from 1e-06 to 1e+09 seconds, "
+                             "not a number of more than 40 digits")
+
+
+def test_a_library_module_name_too_long_for_a_file(spec_file):
+    name = "m" + "9" * 300
+    assert message(spec_file, f"name: a\nuse: [{name}]\noutputs: {{y: 1}}\n").splitlines()[0] == (
+        f"spec.yaml:2:7: error: unknown library module '{name}'")
+
+
+def test_a_yaml_record_key_that_is_not_a_field_name(spec_file):
+    assert message(spec_file, 'name: ir\noutputs:\n  o:\n    ir": infrared\n') == (
+        "spec.yaml:4:5: error: 'ir\"' is not a field name\n"
+        " 4 |     ir\": infrared\n"
+        "   |     ^^^\n"
+        "  hint: field names start with a lower-case letter, then letters, digits and _")

@@ -80,6 +80,17 @@ _PLAIN = 10 ** 18  # an Int of fewer digits goes through literal(), a longer one
 _TOKEN = re.compile(r'[A-Za-z0-9_.]+|"(?:[^"\\\n]|\\.)*"|\S')
 
 
+_FIELD_NAME = re.compile(r"[a-z_][A-Za-z0-9_]*")
+
+
+def _short(value: Any) -> str:
+    """A value for a message, cut to a readable length."""
+    if isinstance(value, int) and not isinstance(value, bool) and not -10**40 < value < 10**40:
+        return "a number of more than 40 digits"
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
 def _relocate(node: A.Node, doc: Document, at: Path) -> A.Node:
     pos = doc.scalars.get(at)
     for n in A.walk(node):
@@ -141,6 +152,10 @@ class Frontend:
         if isinstance(value, dict):
             fields = []
             for k, v in value.items():
+                if not _FIELD_NAME.fullmatch(str(k)):
+                    self.error(f"{_short(k)} is not a field name", self.doc.spans.get(at + (k, "<key>")) or span,
+                               "field names start with a lower-case letter, then letters, digits and _")
+                    return None
                 sub = self.expr(v, at + (k,), depth + 1)
                 if sub is None:
                     return None
@@ -211,7 +226,7 @@ class Frontend:
                 line, col = pos.at(1, 1)
                 span = Span(self.doc.path, line, col, line, col + len(value))
             return value, span
-        self.error(f"expected the name of a signal, found {value!r}", at,
+        self.error(f"expected the name of a signal, found {_short(value)}", at,
                    "define the expression as a signal of its own and name it here")
         return None
 
@@ -415,11 +430,11 @@ class Frontend:
         """Seconds for a duration field; None (and an error) when it is not a positive duration in its bounds."""
         seconds = parse_duration(value[f.name])
         if seconds is None or seconds <= 0:
-            self.error(f"'{f.name}' must be a positive duration like 100ms, 3s or 2min, not {value[f.name]!r}",
+            self.error(f"'{f.name}' must be a positive duration like 100ms, 3s or 2min, not {_short(value[f.name])}",
                        at + (f.name,))
             return None
         if not f.least <= seconds <= f.most:
-            self.error(f"'{f.name}' must be from {f.least:g} to {f.most:g} seconds, not {value[f.name]!r}",
+            self.error(f"'{f.name}' must be from {f.least:g} to {f.most:g} seconds, not {_short(value[f.name])}",
                        at + (f.name,))
             return None
         return seconds

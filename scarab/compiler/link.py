@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import copy
 import os
+import re
 from dataclasses import dataclass, field
 from importlib import resources
 from typing import Any
@@ -112,6 +113,8 @@ class Linked:
 
 
 def library_path(name: str) -> str | None:
+    if not re.fullmatch(r"[a-z_][a-z0-9_]{0,63}", name):
+        return None  # not a library module's name (and not a path to look at)
     p = resources.files("scarab.lib").joinpath(f"{name}.yaml")
     return str(p) if p.is_file() else None
 

@@ -113,11 +113,15 @@ def _check_characters(path: str, text: str, sources: SourceCache) -> None:
                     "remove it; inside a string, write it as an escape such as \\n or \\t")
 
 
+_TEXT = {"tag:yaml.org,2002:timestamp", "tag:yaml.org,2002:value", "tag:yaml.org,2002:merge"}
+
+
 class _Resolver(yaml.resolver.Resolver):
-    """YAML 1.1's implicit types but dates: Scarab has none, so ``2024-01-02`` stays text."""
+    """YAML 1.1's implicit types but dates, ``=`` and ``<<``: Scarab has no dates, and the
+    other two are not values, so ``2024-01-02``, ``=`` and ``<<`` stay text."""
 
     yaml_implicit_resolvers = {
-        k: [(tag, rx) for tag, rx in v if tag != "tag:yaml.org,2002:timestamp"]
+        k: [(tag, rx) for tag, rx in v if tag not in _TEXT]
         for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()}
 
 

@@ -9,6 +9,7 @@ JSON Schema of :class:`SpecModel` for editors.
 """
 from __future__ import annotations
 
+import math
 import re
 from typing import Any, Optional, Union
 
@@ -29,7 +30,7 @@ def parse_duration(value: Any) -> float | None:
     if isinstance(value, bool):
         return None
     if isinstance(value, (int, float)):
-        return float(value)
+        return float(value) if -1e300 < value < 1e300 else math.inf  # past any bound: too long
     m = _DURATION.match(str(value))
     if not m:
         return None
