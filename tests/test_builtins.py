@@ -31,8 +31,10 @@ def _boom(*_):
 def samples(t: T.Type, small: bool = False) -> list:
     """Values of type ``t``, edge values first among the small ones."""
     t = T.prune(t)
-    if isinstance(t, T.TRecord):
-        return [{k: samples(v, True)[i % 2] for k, v in t.fields.items()} for i in range(2)]
+    if isinstance(t, T.TRecord):  # every field's values, edge values included, side by side
+        values = {k: samples(v, small) for k, v in t.fields.items()}
+        n = max((len(v) for v in values.values()), default=1)
+        return [{k: v[i % len(v)] for k, v in values.items()} for i in range(min(n, 2) if small else n)]
     name = t.name
     if name in ("Int", "Float"):
         values = INTS if name == "Int" else FLOATS

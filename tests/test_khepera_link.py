@@ -174,16 +174,17 @@ def test_motors_are_clamped_rounded_and_sent_only_when_they_change(robot):
                                 "L,0,1", "L,1,0", "L,1,1", "D,0,0"]
 
 
-def test_a_bad_motors_value_is_reported_not_sent(robot):
+def test_a_bad_motors_value_stops_the_motors(robot):
     src, bus = link(robot, wanted=())
     robot.wait_for(lambda c: c == ["G,0,0"])
     src.deliver(0.0, {"motors": {"left": 1}, "leds": [True]})
+    robot.wait_for(lambda c: "D,0,0" in c)
     src.close("done")
     assert bus.warnings == [
-        f"khepera:{robot.url}: ignored motors value {{'left': 1}}: 'right'",
+        f"khepera:{robot.url}: stopped the motors: motors value {{'left': 1}}: 'right'",
         f"khepera:{robot.url}: ignored leds value [True]: expected (Bool, Bool)",
     ]
-    assert robot.commands() == ["G,0,0", "D,0,0"]
+    assert robot.commands() == ["G,0,0", "D,0,0", "D,0,0"]
 
 
 def test_motor_commands_wait_for_the_robot_and_the_newest_wins(robot):

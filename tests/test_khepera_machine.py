@@ -208,16 +208,23 @@ def test_the_newest_motors_value_waits_for_the_unanswered_one():
     assert sent(m) == ["D,4,4"] and m.stats.lost == 1
 
 
-def test_bad_outputs_are_reported_not_sent():
+def test_a_bad_motors_value_stops_the_motors_and_bad_leds_are_reported():
     m = started(())
+    m.deliver({"left": 5, "right": 5}, None, 0.01)
+    assert sent(m) == ["D,5,5"]
+    m.receive(b"d\r\n", 0.015)
     m.deliver({"left": 1}, [True], 0.02)
     m.deliver({"left": math.inf, "right": 0}, None, 0.02)
-    assert sent(m) == []
-    assert m.take_warnings() == ["ignored motors value {'left': 1}: 'right'",
+    # expect: the robot does not drive on its last command: D,0,0 at once, like a fault
+    assert sent(m) == ["D,0,0", "D,0,0"]
+    assert m.take_warnings() == ["stopped the motors: motors value {'left': 1}: 'right'",
                                  "ignored leds value [True]: expected (Bool, Bool)",
-                                 "ignored motors value {'left': inf, 'right': 0}: "
+                                 "stopped the motors: motors value {'left': inf, 'right': 0}: "
                                  "wheel speed must be a finite number, not inf"]
     assert m.stats.bad_outputs == 3
+    m.deliver({"left": 5, "right": 5}, None, 0.03)  # the next good value drives again
+    m.receive(b"d\r\nd\r\n", 0.035)
+    assert sent(m) == ["D,5,5"]
 
 
 def test_a_fault_stops_the_motors_and_the_next_value_drives_again():

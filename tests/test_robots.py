@@ -63,7 +63,7 @@ def driver_wheels(values: list[float]) -> tuple[list[tuple[int, int]], list[str]
         for x in values:
             sent = len(robot.commands())
             src.deliver(0.0, {"motors": {"left": x, "right": -x}})
-            if math.isfinite(x) and abs(x) < 200:  # 300 clamps to what 127.4 sent: no new D
+            if not math.isfinite(x) or abs(x) < 200:  # 300 clamps to what 127.4 sent: no new D
                 robot.wait_for(lambda c: len(c) > sent)
             last = [c for c in robot.commands() if c.startswith("D,")][-1]
             wheels.append(tuple(int(v) for v in last.split(",")[1:]))
@@ -75,10 +75,10 @@ def driver_wheels(values: list[float]) -> tuple[list[tuple[int, int]], list[str]
 def test_the_simulator_and_the_driver_round_and_clamp_motors_alike():
     sim, sim_warnings = simulator_wheels(SPEEDS)
     real, real_warnings = driver_wheels(SPEEDS)
-    # expect: half away from zero (2.5 -> 3, not Python's 2), clamped to 127; NaN ignored
-    assert sim == real == [(3, -3), (-3, 3), (127, -127), (127, -127), (127, -127)]
+    # expect: half away from zero (2.5 -> 3, not Python's 2), clamped to 127; NaN stops the robot
+    assert sim == real == [(3, -3), (-3, 3), (127, -127), (127, -127), (0, 0)]
     assert sim_warnings == real_warnings == [
-        "ignored motors value {'left': nan, 'right': nan}: "
+        "stopped the motors: motors value {'left': nan, 'right': nan}: "
         "wheel speed must be a finite number, not nan"]
 
 

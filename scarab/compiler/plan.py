@@ -202,6 +202,13 @@ class PlanBuilder:
         # the resolver records them first among the node's triggers, in that order
         return [self.ids[g] for g, _ in self.deps[gid].triggers[:count]]
 
+    def output(self, info: NodeInfo, node: dict) -> None:
+        """A robot's ``motors`` with a Float speed is checked to be finite where it is computed:
+        a NaN is then a runtime fault at its location (and the robots stop), not a command."""
+        name = info.output.rsplit(".", 1)[-1]
+        if name == "motors" and (info.output == "motors" or "." in info.output) and "Float" in node["type"]:
+            node["exprs"]["expr"] = ["call_rt", "wheel_speeds", [node["exprs"]["expr"]]]
+
     def input_init(self, gid: str, info: NodeInfo):
         """The IR of an input's value before its first event."""
         t = self.typed.nodes[gid]

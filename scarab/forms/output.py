@@ -25,6 +25,7 @@ class Output(Lift):
         super().plan(ctx, gid, info, node)
         node["output"] = info.output
         ctx.outputs[info.output] = node["id"]
+        ctx.output(info, node)  # a robot's outputs are checked as the robot takes them
 
 
 FORM = Output()

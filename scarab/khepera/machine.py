@@ -359,9 +359,10 @@ class LinkMachine:
     def _want_motors(self, value: Any) -> None:
         try:
             want = self.model.motors(value, self._limit)
-        except OutputError as exc:
+        except OutputError as exc:  # a fault like any other: the robot must not drive on
             self.stats.bad_outputs += 1
-            self.warnings.append(f"ignored motors value {value!r}: {exc}")
+            self.warnings.append(f"stopped the motors: motors value {value!r}: {exc}")
+            self._emergency_stop(self._now)
             return
         if want != self._motors_want:
             self._motors_want = want

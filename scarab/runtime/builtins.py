@@ -230,6 +230,10 @@ TABLE: tuple[Builtin, ...] = (
     Builtin("fpow", L.fpow, None, _f(2), "0.0 to a negative power, or a negative number to a fractional one",
             _power(int_power=False)),
     Builtin("index", L.index, None, fn(List(a), Int, a), "out of range", inline("{0}[{1}]")),
+    # a robot's motors: a wheel speed that is not finite is a fault where motors is written
+    Builtin("wheel_speeds", L.wheel_speeds, None, fn(T.TRecord({"left": number, "right": number}),
+                                                     T.TRecord({"left": number, "right": number})),
+            "for a wheel speed that is infinite or NaN"),
     # Ints computed by + - * are checked against the limit (the plan wraps them: fits(a * b + c))
     Builtin("fits", L.fits, None, fn(Int, Int), f"for an Int of more than {_DIGITS} digits", _fits),
     Builtin("append", L.append, None, fn(appendable, appendable, appendable), f"past {_ITEMS} items, " + _WORK,

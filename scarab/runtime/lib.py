@@ -10,9 +10,12 @@ import math
 import threading
 from typing import Any, Callable
 
-from .. import limits
+from .. import limits, robots
 from ..errors import ScarabError
+from ..robots import OutputError
 from .values import Just
+
+_MODEL = robots.get()  # every model takes the same wheel speeds: finite numbers
 
 MAX_RANGE = limits.ITEMS  # lists built at run time stay bounded, so every tick terminates
 #: an Int is less than this in size (``limits.INT_DIGITS`` digits at most)
@@ -211,6 +214,20 @@ def to_float(n: int) -> float:
         return float(n)
     except OverflowError:
         raise EvalError(f"an Int too large for a Float ({number(n)})") from None
+
+
+def wheel_speeds(motors: dict) -> dict:
+    """A robot's ``motors`` output, if each wheel speed is one the robot can take (finite).
+
+    The robot model's rule (``RobotModel.wheel_speed``) decides, so the simulator, the
+    driver and this check agree; the value itself is left as computed.
+    """
+    for wheel in ("left", "right"):
+        try:
+            _MODEL.wheel_speed(motors[wheel])
+        except OutputError as exc:
+            raise EvalError(f"motors.{wheel}: {exc}") from None
+    return motors
 
 
 def div(a: float, b: float) -> float:

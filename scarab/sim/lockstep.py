@@ -166,8 +166,11 @@ class SimSource(Source):
                 else:
                     robot.leds = list(MODEL.led_states(value))
             except OutputError as exc:  # the driver's check and words, so both agree
+                if kind == "motors":  # a fault like any other: the robot must not drive on
+                    robot.set_speeds(0, 0)
                 if self._bus is not None:
-                    self._bus.warn(self.name, f"ignored {b.prefix}{kind} value {value!r}: {exc}")
+                    what = "stopped the motors:" if kind == "motors" else "ignored"
+                    self._bus.warn(self.name, f"{what} {b.prefix}{kind} value {value!r}: {exc}")
 
     def fault(self, now: float, message: str) -> None:
         self.sim.advance(now)
