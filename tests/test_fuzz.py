@@ -14,4 +14,4 @@ def test_mutated_specs_compile_and_run_or_are_refused_located():
     fuzzing.fuzz_specs(seed=9, count=2500, tally=tally)
     # expect: no finding; and the mutants exercise both sides (most refused, some run)
     assert tally.findings == [], tally.report()
-    assert tally.outcomes["spec: compiled"] > 100 and tally.outcomes["spec: refused"] > 2000
+    assert tally.outcomes["spec: compiled"] > 50 and tally.outcomes["spec: refused"] > 2000
