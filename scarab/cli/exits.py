@@ -53,13 +53,27 @@ def guarded(entry: Callable[[], Any]) -> None:
         _err(exc.render())
         sys.exit(exit_code(exc))
     except Exception as exc:  # a bug of ours, not the user's: say so plainly
-        import traceback
-
-        path = os.path.join(os.environ.get("TMPDIR", "/tmp"), "scarab-crash.txt")
-        with open(path, "w", encoding="utf-8") as fh:
-            traceback.print_exc(file=fh)
-        _err(f"internal error: {exc.__class__.__name__}: {exc}\n  this is a bug in Scarab; the details are in {path}")
+        path = crash_report()
+        where = f"the details are in {path}" if path else "its traceback could not be written to a file"
+        _err(f"internal error: {exc.__class__.__name__}: {exc}\n  this is a bug in Scarab; {where}")
         sys.exit(EXIT_INTERNAL)
+
+
+def crash_report() -> str | None:
+    """Write the exception being handled, and the command that met it, to a file of its own
+    in the temporary directory; its path (None, and the traceback on stderr, when it cannot)."""
+    import tempfile
+    import traceback
+
+    text = f"scarab {' '.join(sys.argv[1:])}\npython {sys.version.split()[0]}\n\n{traceback.format_exc()}"
+    try:
+        fd, path = tempfile.mkstemp(prefix="scarab-crash-", suffix=".txt")
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+    except OSError:
+        _err(text)
+        return None
+    return path
 
 
 def _err(text: str) -> None:
