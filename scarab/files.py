@@ -8,11 +8,13 @@ refused with the line and column of the first bad byte.  Each layer turns a
 """
 from __future__ import annotations
 
+import json
 import os
 import re
 import stat
-from typing import BinaryIO
+from typing import Any, BinaryIO, Iterator
 
+from . import limits
 from .errors import ScarabError
 
 
@@ -80,3 +82,50 @@ def decode(data: bytes, line: int = 1) -> str:
         at_line, col = position(before, len(before))
         raise FileError(f"this file is not UTF-8: byte 0x{data[start]:02x} cannot be read",
                         line + at_line - 1, col, hint="save it as UTF-8") from None
+
+
+def lines(fh: BinaryIO, limit: int) -> Iterator[tuple[int, str]]:
+    """(number, text) of each line of a binary file, as UTF-8; FileError (with the line)
+    for a line of more than ``limit`` bytes or one that is not UTF-8."""
+    number = 0
+    while True:
+        raw = fh.readline(limit + 1)
+        if not raw:
+            return
+        number += 1
+        if len(raw) > limit:
+            raise FileError(f"line {number} is longer than {limit:,} bytes", number, 1,
+                            "docs/limits.md lists Scarab's limits")
+        yield number, decode(raw, number)
+
+
+_LONG = re.compile(r"[0-9]{4301,}")
+_OPEN = re.compile(r'"(?:[^"\\]|\\.)*"|[\[{]|[\]}]')
+
+
+def parse_json(text: str, depth: int) -> Any:
+    """The JSON value of ``text``, nesting at most ``depth`` levels; FileError (with the
+    column) when it is not JSON, nests deeper, or has a number too long to read."""
+    if text.count("[") + text.count("{") > depth:  # only then can it nest that deep
+        level = 0
+        for m in _OPEN.finditer(text):
+            c = m.group()[0]
+            if c in "[{":
+                level += 1
+                if level > depth:
+                    raise FileError(f"the JSON value nests more than {depth} levels deep", 1, m.start() + 1,
+                                    "docs/limits.md lists Scarab's limits")
+            elif c in "]}":
+                level -= 1
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        end = exc.pos >= len(text.rstrip())
+        what = "it ends before its JSON does" if end else exc.msg
+        raise FileError(f"not JSON: {what}", exc.lineno, exc.colno) from None
+    except ValueError:  # an integer of more digits than Python reads (4,300)
+        m = _LONG.search(text)
+        raise FileError(f"a number of more than 4,300 digits (an Int has at most {limits.INT_DIGITS:,})", 1,
+                        m.start() + 1 if m else 1) from None
+    except RecursionError:
+        raise FileError(f"the JSON value nests more than {depth} levels deep", 1, 1) from None

@@ -38,4 +38,4 @@ LINE_BYTES = 64_000_000
 #: bytes of a plan file
 PLAN_BYTES = 64_000_000
 #: how deeply a JSON value nests in an events file, a log or a plan
-JSON_DEPTH = 200
+JSON_DEPTH = 256

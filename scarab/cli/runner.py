@@ -8,8 +8,10 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ..errors import UsageError
+from ..robots.constants import ConstantsError
 from ..runtime.clock import VirtualClock, WallClock
-from ..runtime.codegen import PlanError
+from ..runtime.codegen import PlanError, plan_intact
+from ..runtime.typecheck import EventsError
 from ..runtime.values import to_json
 
 
@@ -56,20 +58,35 @@ def load_plan(spec: str, params: dict[str, str], lint: bool = True,
         SpecError: the spec has errors.
     """
     if spec.endswith(".json"):
-        try:
-            with open(spec, encoding="utf-8") as fh:
-                plan = json.load(fh)
-        except (OSError, json.JSONDecodeError) as exc:
-            raise PlanError(f"cannot read plan {spec}: {exc}") from None
         if params:
             raise UsageError("--param needs the spec, not a compiled plan: build the plan again with --param")
-        return plan, [spec]
+        return read_plan(spec), [spec]
     if cache:
         from .cache import PlanCache
 
         return PlanCache(warn=lambda m: _err(f"warning: {m}")).get(spec, params, lambda: _compile(spec, params, lint))
     compiled = _compile(spec, params, lint)
     return compiled.ir, compiled.files
+
+
+def read_plan(path: str) -> dict:
+    """A plan file (``scarab build``), read within ``limits.PLAN_BYTES`` as UTF-8 JSON.
+
+    Raises:
+        PlanError: it cannot be read, or is not a plan (a damaged one is refused when it runs).
+    """
+    from .. import limits
+    from ..files import FileError, decode, open_regular, parse_json
+
+    try:
+        with open_regular(path, limits.PLAN_BYTES, "plan") as fh:
+            plan = parse_json(decode(fh.read()), limits.JSON_DEPTH)
+    except FileError as exc:
+        where = f" (line {exc.line}, column {exc.col})" if exc.line is not None else ""
+        raise PlanError(f"cannot read plan {path}: {exc.message}{where}") from None
+    if not isinstance(plan, dict) or "scarab_plan" not in plan:
+        raise PlanError(f"{path} is not a Scarab plan (make one with scarab build SPEC -o {path})")
+    return plan
 
 
 def _compile(spec: str, params: dict[str, str], lint: bool):
@@ -296,17 +313,42 @@ def replay(log, sinks=(), watch=(), report=None, on_fault=None):
     from ..runtime.record import ReplaySource
     from ..runtime.watch import Watched
 
-    program = Program(log.plan, constants=log.header.get("constants"))  # the constants of the run
+    if not plan_intact(log.plan):
+        raise EventsError(f"{log.path}:1: the log's plan was changed after it was recorded (its digest does "
+                          "not match): the log is damaged")
+    try:
+        program = Program(log.plan, constants=log.header.get("constants"))  # the constants of the run
+    except PlanError as exc:
+        raise EventsError(f"{log.path}:1: the log's plan cannot run: {exc}") from None
+    except ConstantsError as exc:
+        raise EventsError(f"{log.path}:1: the log's robot constants cannot be used: {exc}") from None
     program.on_fault = on_fault
     runs = Watched(program, watch, report) if watch else program
     engine = Engine(runs, [ReplaySource(log.events, log.path, program.inputs)], VirtualClock(), sinks)
-    return engine.run(log.end)
+    return engine.run(log_end(log))
+
+
+def log_end(log) -> float:
+    """Where a log's run ended: its end record, else (a log cut short, or older than end
+    records) its last record's time, so that a replay of timers ends."""
+    if log.end is not None:
+        return log.end
+    return max((r[0] for part in (log.events, log.outputs, log.signals, log.truth) for r in part), default=0.0)
 
 
 def replay_log(path: str, check: bool, quiet: bool) -> int:
     from ..runtime.record import load_log
 
     log = load_log(path)
+    if log.cut_short:
+        if check:
+            raise EventsError(f"{path}: the log does not say where the run ended: it is cut short, so it "
+                              "cannot be checked", "record the run again: a whole log ends with the end of its run")
+        _err(f"warning: {path} is cut short (it does not say where the run ended): replaying up to its "
+             f"last record, at t={log_end(log):.3f}s")
+    elif log.end is None:
+        _err(f"note: {path} is from before logs said where the run ended: replaying up to its last record, "
+             f"at t={log_end(log):.3f}s")
     got: list = []
 
     def keep(t, name, value):

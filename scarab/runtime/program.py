@@ -32,6 +32,7 @@ from .engine import RuntimeFault
 from .lib import EvalError, tick
 from .swap import Diff, diff
 from .typecheck import EventsError, check_value
+from .typecheck import parse as parse_type
 
 _SAFE_BUILTINS = {"Exception": Exception}
 _UNSET = object()  # a param not computed (yet)
@@ -167,6 +168,11 @@ class Program:
             input_ids = {name: spec["id"] for name, spec in plan["inputs"].items()}
         except (KeyError, TypeError, AttributeError) as exc:
             raise PlanError(f"invalid plan: {exc.__class__.__name__}: {exc}") from None
+        for name, text in self.inputs.items():  # its events are checked against it
+            try:
+                parse_type(text)
+            except ValueError as exc:
+                raise PlanError(f"invalid plan: input {name!r}: {exc}") from None
         #: the robot constants the program was given (a successor gets them too)
         self.given_constants = constants
         self.constants, bound = _bind_constants(plan, constants)

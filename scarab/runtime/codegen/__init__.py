@@ -38,6 +38,8 @@ def generate(plan: dict, swap=None) -> str:
     except (KeyError, IndexError, TypeError, AttributeError, ValueError) as exc:
         # a field missing or of the wrong type somewhere: not a plan this runtime made
         raise PlanError(f"invalid plan: {exc.__class__.__name__}: {exc}") from None
+    except RecursionError:  # deeper than any plan the compiler makes (limits.JSON_DEPTH)
+        raise PlanError("invalid plan: its expressions nest too deeply") from None
 
 
 def _generate(plan: dict, swap) -> str:

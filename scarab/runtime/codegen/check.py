@@ -35,7 +35,7 @@ def plan_intact(plan: dict) -> bool:
     cannot be hashed: not JSON-able data)."""
     try:
         return plan.get("digest") == plan_digest(plan)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, RecursionError):
         return False
 
 
