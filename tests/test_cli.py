@@ -178,7 +178,8 @@ def test_exit_codes_one_per_kind_of_error(tmp_path):
     plan.write_text("{not json")
     r = scarab("run", str(plan))
     assert r.returncode == 1
-    assert r.stderr.startswith(f"error: cannot read plan {plan}: Expecting property name")
+    assert r.stderr == (f"error: cannot read plan {plan}: not JSON: Expecting property name enclosed in double "
+                        "quotes (line 1, column 2)\n")
     r = scarab("run", "specs/simple_wanderer.yaml", "--sim", str(tmp_path / "none.yaml"))
     assert (r.returncode, r.stderr) == (1, f"error: cannot read world file {tmp_path / 'none.yaml'}: "
                                            "No such file or directory\n")

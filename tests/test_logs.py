@@ -125,7 +125,8 @@ def test_a_log_from_a_newer_scarab_or_not_a_log_is_refused_with_where(tmp_path):
     damaged = tmp_path / "damaged.log"
     damaged.write_text("\n".join(lines[:3] + ['{"t": 0.05, "input": "wheels_mm", "val'] + lines[3:]) + "\n")
     r = scarab("replay", str(damaged))
-    assert (r.returncode, r.stderr) == (1, f"error: {damaged}:4: damaged line in log (not a JSON object)\n")
+    assert (r.returncode, r.stderr) == (1, f"error: {damaged}:4: damaged line in log (not JSON: it ends before "
+                                           "its JSON does, column 39)\n")
     damaged.write_text("\n".join(lines[:2] + ['{"input": "wheels_mm", "value": 1}']) + "\n")
     r = scarab("replay", str(damaged))
     assert (r.returncode, r.stderr) == (1, f"error: {damaged}:3: damaged line in log ('t' is None, "

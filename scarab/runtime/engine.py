@@ -483,10 +483,10 @@ class Engine:
                 due[idx] = src.next_due()
                 for name, value in events:
                     events_run += 1
-                    if recorder is not None:
-                        recorder.event(t, name, value)
                     handler = handlers.get(name)
                     if handler is not None:
+                        if recorder is not None:  # what the program takes: a log has no other inputs
+                            recorder.event(t, name, value)
                         outputs = handler(value, t)
                         if outputs:
                             dispatch(t, outputs)
@@ -601,10 +601,10 @@ class Engine:
 
     def _input(self, t: float, name: str, value: Any) -> None:
         self.summary.events += 1
-        if self.recorder is not None:
-            self.recorder.event(t, name, value)
         handler = self._handlers.get(name)
         if handler is not None:
+            if self.recorder is not None:  # what the program takes: a log has no other inputs
+                self.recorder.event(t, name, value)
             self._dispatch(t, handler(value, t))
 
     def _dispatch(self, t: float, outputs: Sequence[Output]) -> None:

@@ -10,7 +10,7 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from typing import Any, Mapping, Protocol, Sequence
 
-from .typecheck import EventsError
+from .typecheck import EventsError, check_value, parse, short
 
 #: The version of both formats: what a log may hold, documented in docs/logs.md.
 LOG_VERSION = 1
@@ -49,7 +49,8 @@ def make_header(plan: dict, params: Mapping[str, str] | None = None, *, world: d
         truth_robots: ``{"label", "index", "spec_robot"}`` per robot the truth samples.
         signals: the signals recorded beside the inputs and outputs.
     """
-    header: dict[str, Any] = {"scarab_log": LOG_VERSION, "plan": plan, "params": dict(params or {})}
+    # "ends": the log's last record is the run's end, so a log without one was cut short
+    header: dict[str, Any] = {"scarab_log": LOG_VERSION, "plan": plan, "params": dict(params or {}), "ends": True}
     if world is not None:
         header["world"] = world
     if truth_robots:
@@ -161,9 +162,18 @@ class Log:
         return self.header["plan"]
 
     @property
+    def cut_short(self) -> bool:
+        """Its header says it ends with the run's end, and it does not: the rest is missing."""
+        return self.end is None and self.header.get("ends") is True
+
+    @property
     def world(self) -> dict | None:
         """``{"file", "seed", "world"}`` when the run was simulated."""
         return self.header.get("world")
+
+
+#: what a header may hold besides its version and plan, and the type each must have
+_HEADER_FIELDS = {"params": dict, "world": dict, "truth": dict, "signals": list, "ends": bool}
 
 
 def check_header(header: Any, where: str, path: str) -> dict:
@@ -172,12 +182,15 @@ def check_header(header: Any, where: str, path: str) -> dict:
         raise EventsError(f"{where}: not a Scarab log (record one with 'scarab run ... --record {path}')")
     version = header["scarab_log"]
     if not isinstance(version, int) or isinstance(version, bool) or version < 1:
-        raise EventsError(f"{where}: not a Scarab log: 'scarab_log' is {version!r}, not a version number")
+        raise EventsError(f"{where}: not a Scarab log: 'scarab_log' is {short(version)}, not a version number")
     if version > LOG_VERSION:
         raise EventsError(f"{where}: this log was written by a newer Scarab (log version {version}; "
                           f"this one reads version {LOG_VERSION}): upgrade Scarab to read it")
     if not isinstance(header.get("plan"), dict) or not isinstance(header["plan"].get("inputs"), dict):
         raise EventsError(f"{where}: the log's header has no plan: the log is damaged")
+    for key, kind in _HEADER_FIELDS.items():
+        if key in header and not isinstance(header[key], kind):
+            raise EventsError(f"{where}: the log's header is damaged ('{key}' is {short(header[key])})")
     return header
 
 
@@ -189,15 +202,86 @@ def check_swap(plan: Any, where: str) -> dict:
 
 
 def check_truth(obj: Mapping[str, Any], where: str) -> dict:
-    """The ``TRUTH_FIELDS`` of a truth record, each a number."""
+    """The ``TRUTH_FIELDS`` of a truth record, each a finite number."""
     out = {}
     for k in TRUTH_FIELDS:
         v = obj.get(k)
-        if isinstance(v, bool) or not isinstance(v, (int, float)):
-            raise EventsError(f"{where}: damaged truth record ('{k}' is {v!r}, not a number)")
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not -1e300 < v < 1e300:
+            raise EventsError(f"{where}: damaged truth record ('{k}' is {short(v)}, not a number)")
         out[k] = v
     return out
 
 
-__all__ = ["LOG_VERSION", "SWAP", "TRUTH_FIELDS", "GroundTruth", "Log", "Recording", "check_header", "check_swap",
-           "check_truth", "make_header"]
+def check_time(t: Any, where: str, log: bool = False) -> float:
+    """A record's time in seconds: a finite number >= 0 (``log``: said as a log's damage)."""
+    if isinstance(t, bool) or not isinstance(t, (int, float)) or not 0 <= t < 1e300:
+        if log:
+            raise EventsError(f"{where}: damaged line in log ('t' is {short(t)}, not a time in seconds)")
+        raise EventsError(f"{where}: 't' must be a number of seconds >= 0, not {short(t)}")
+    return float(t)
+
+
+def input_types(plan: dict, where: str) -> dict[str, str]:
+    """Input name -> type text of a plan's inputs, each a type (EventsError for a damaged plan)."""
+    out = {}
+    for name, spec in plan["inputs"].items():
+        text = spec.get("type") if isinstance(spec, dict) else None
+        try:
+            parse(text)
+        except ValueError:
+            raise EventsError(f"{where}: the log's plan is damaged (input '{name}' has no type)") from None
+        out[name] = text
+    return out
+
+
+class Records:
+    """A log's records, each checked as it is read; both formats read through it.
+
+    Inputs must be of the plan's inputs (the one in force: a swap changes them) and in
+    time order, every time a number of seconds, every name text; the end of the run is
+    the last record, and no input comes after it.
+    """
+
+    def __init__(self, log: Log, where: str) -> None:
+        self.log = log
+        self.types = input_types(log.plan, where)
+        self.last = 0.0  # the time of the last input
+
+    def add(self, kind: str, t: Any, name: Any, payload: Any, where: str) -> None:
+        """One record; ``payload`` is the value (or the truth sample, the swap's plan)."""
+        log = self.log
+        t = check_time(t, where, log=True)
+        if log.end is not None:
+            raise EventsError(f"{where}: a record after the end of the run: the log is damaged")
+        if kind == "swap":
+            plan = check_swap(payload, where)
+            self.types = input_types(plan, where)  # the inputs from here on
+            log.events.append((t, SWAP, plan))
+            return
+        if not isinstance(name, str):
+            raise EventsError(f"{where}: damaged line in log (the {kind}'s name is {short(name)})")
+        if kind == "input":
+            if name not in self.types:
+                known = ", ".join(sorted(self.types)) or "none"
+                raise EventsError(f"{where}: the log's plan has no input '{name}' (its inputs: {known}): "
+                                  "the log is damaged")
+            if t < self.last:
+                raise EventsError(f"{where}: inputs must be in time order ({t:g} comes after {self.last:g})")
+            self.last = t
+            log.events.append((t, name, check_value(payload, self.types[name], where)))
+        elif kind == "output":
+            log.outputs.append((t, name, payload))
+        elif kind == "signal":
+            log.signals.append((t, name, payload))
+        elif kind == "truth":
+            if not isinstance(payload, Mapping):
+                raise EventsError(f"{where}: damaged truth record")
+            log.truth.append((t, name, check_truth(payload, where)))
+        elif kind == "end":
+            if t < self.last:
+                raise EventsError(f"{where}: the run ends at {t:g} s, before its last input ({self.last:g} s)")
+            log.end, log.end_reason = t, name
+
+
+__all__ = ["LOG_VERSION", "SWAP", "TRUTH_FIELDS", "GroundTruth", "Log", "Records", "Recording", "check_header",
+           "check_swap", "check_time", "check_truth", "input_types", "make_header"]

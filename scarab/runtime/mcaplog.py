@@ -19,11 +19,13 @@ import json
 import math
 import os
 import struct
-from typing import Any
+from typing import Any, Mapping
 
+from .. import limits
 from ..errors import UsageError
-from .logbase import SWAP, TRUTH_FIELDS, GroundTruth, Log, Recording, check_header, check_swap, check_truth
-from .typecheck import EventsError, check_value
+from ..files import FileError, parse_json
+from .logbase import TRUTH_FIELDS, GroundTruth, Log, Recording, Records, check_header
+from .typecheck import EventsError
 from .typeschema import DIALECT, message_schema
 from .values import to_json
 from .watch import find_signal
@@ -303,41 +305,33 @@ def read_mcap(path: str) -> Log:
     if header_data is None:
         raise EventsError(f"{path}: an MCAP file, but not a Scarab log (it has no '{HEADER_NAME}' attachment)")
     try:
-        header = json.loads(header_data)
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        header = parse_json(header_data.decode("utf-8"), limits.JSON_DEPTH)
+    except (UnicodeDecodeError, FileError) as exc:
         raise EventsError(f"{path}: damaged MCAP file (its '{HEADER_NAME}' is not JSON: {exc})") from None
     log = Log(path, check_header(header, f"{path}: {HEADER_NAME}", path), format="mcap")
-    if end is not None:
-        try:
-            log.end, log.end_reason = float(end["t_end"]), end.get("reason", "")
-        except (KeyError, ValueError):
-            raise EventsError(f"{path}: damaged MCAP file (its '{END_NAME}' metadata has no time)") from None
-    types = {n: s.get("type", "?") for n, s in log.plan["inputs"].items()}
-    lists = {"input": log.events, "output": log.outputs, "signal": log.signals}
+    records = Records(log, f"{path}: {HEADER_NAME}")
     for seq, topic, data in sorted(messages, key=lambda m: m[0]):
         kind, _, name = topic[1:].partition("/")
-        if (kind not in lists and kind not in ("truth", "swap")) or "/" in name:
+        if kind not in ("input", "output", "signal", "truth", "swap") or "/" in name:
             continue  # the viewers' channels (poses, scene, tf)
         where = f"{path}: message {seq} on {topic}"
         try:
-            msg = json.loads(data)
-        except (UnicodeDecodeError, json.JSONDecodeError):
+            msg = parse_json(data.decode("utf-8"), limits.JSON_DEPTH)
+        except (UnicodeDecodeError, FileError):
             msg = None
-        t = msg.get("t") if isinstance(msg, dict) else None
-        if isinstance(t, bool) or not isinstance(t, (int, float)):
+        if not isinstance(msg, dict):
             raise EventsError(f"{where}: damaged message (not {{\"t\": seconds, ...}})")
-        if kind == "truth":
-            log.truth.append((t, name, check_truth(msg, where)))
-            continue
-        if kind == "swap":
-            plan = check_swap(msg.get("plan"), where)
-            types = {n: s.get("type", "?") for n, s in plan["inputs"].items()}  # the inputs from here on
-            log.events.append((t, SWAP, plan))
-            continue
-        value = msg.get("value")
-        if kind == "input" and name in types:
-            value = check_value(value, types[name], where)
-        lists[kind].append((t, name, value))
+        payload = msg if kind == "truth" else msg.get("plan") if kind == "swap" else msg.get("value")
+        records.add(kind, msg.get("t"), name, payload, where)
+    if end is not None:
+        where = f"{path}: {END_NAME}"
+        if not isinstance(end, Mapping):
+            raise EventsError(f"{where}: damaged MCAP file (its end has no time)")
+        try:
+            t_end = float(end.get("t_end"))
+        except (TypeError, ValueError):
+            raise EventsError(f"{where}: damaged MCAP file (its end has no time)") from None
+        records.add("end", t_end, str(end.get("reason", "")), None, where)
     return log
 
 

@@ -15,15 +15,16 @@ when the run ends, so a crash never leaves a half-written log.  See docs/logs.md
 from __future__ import annotations
 
 import json
-import math
 import os
 from typing import Any, Iterable, Mapping
 
+from .. import limits
 from ..errors import UsageError
-from .logbase import (LOG_VERSION, SWAP, TRUTH_FIELDS, GroundTruth, Log, Recording, check_header, check_swap,
-                      check_truth, make_header)
+from ..files import FileError, lines, open_regular, parse_json
+from .logbase import (LOG_VERSION, SWAP, TRUTH_FIELDS, GroundTruth, Log, Recording, Records, check_header, check_time,
+                      make_header)
 from .source import Source
-from .typecheck import EventsError, check_value
+from .typecheck import EventsError, check_value, short
 from .values import to_json
 
 __all__ = ["EventsError", "GroundTruth", "LOG_VERSION", "Log", "Recorder", "Recording", "ReplaySource", "SWAP",
@@ -65,37 +66,54 @@ class ScriptedSource(Source):
         return ()
 
 
+def _json_lines(path: str, what: str, log: bool = False):
+    """(where, value) of each line of a JSON-lines file that is not blank or a comment;
+    EventsError naming the line (and column) for a file or a line Scarab cannot read
+    (``log``: said as a log's damage, and a first line that is not JSON is not a log)."""
+    try:
+        fh = open_regular(path, limits.EVENTS_BYTES, what)
+    except FileError as exc:
+        raise EventsError(exc.message, exc.hint) from None
+    with fh:
+        number = 0
+        try:
+            for number, text in lines(fh, limits.LINE_BYTES):
+                if not text.strip() or text.lstrip().startswith("#"):
+                    continue
+                where = f"{path}:{number}"
+                try:
+                    value = parse_json(text, limits.JSON_DEPTH)
+                except FileError as exc:
+                    if log and number == 1:
+                        value = None  # the header's check says it is not a log
+                    elif log:
+                        raise EventsError(f"{where}: damaged line in log ({exc.message}, column {exc.col})") from None
+                    else:
+                        raise EventsError(f"{where}: {exc.message} (column {exc.col})") from None
+                yield where, value
+        except FileError as exc:  # a line too long, or not UTF-8
+            col = f" (column {exc.col})" if exc.col and exc.col > 1 else ""
+            raise EventsError(f"{path}:{exc.line}: {exc.message}{col}") from None
+
+
 def read_events(path: str, input_types: Mapping[str, str]) -> list[tuple[float, str, Any]]:
     """Read and check an events file against the plan's inputs."""
     out = []
-    last_t = -math.inf
-    try:
-        fh = open(path, encoding="utf-8")
-    except OSError as exc:
-        raise EventsError(f"{path}: cannot read: {exc.strerror}") from None
-    with fh:
-        for lineno, line in enumerate(fh, 1):
-            if not line.strip() or line.lstrip().startswith("#"):
-                continue
-            where = f"{path}:{lineno}"
-            try:
-                obj = json.loads(line)
-            except json.JSONDecodeError as exc:
-                raise EventsError(f"{where}: not JSON: {exc.msg} (column {exc.colno})") from None
-            if isinstance(obj, dict) and "scarab_log" in obj:
-                continue
-            if not isinstance(obj, dict) or not {"t", "input", "value"} <= obj.keys():
-                raise EventsError(f'{where}: expected {{"t": seconds, "input": name, "value": ...}}')
-            t, name = obj["t"], obj["input"]
-            if isinstance(t, bool) or not isinstance(t, (int, float)) or not math.isfinite(t) or t < 0:
-                raise EventsError(f"{where}: 't' must be a number of seconds >= 0, not {t!r}")
-            if t < last_t:
-                raise EventsError(f"{where}: events must be in time order ({t} comes after {last_t})")
-            last_t = t
-            if name not in input_types:
-                known = ", ".join(sorted(input_types)) or "none"
-                raise EventsError(f"{where}: the spec has no input '{name}' (its inputs: {known})")
-            out.append((float(t), name, _convert(obj["value"], input_types[name], f"{where}: input '{name}'")))
+    last_t = 0.0
+    for where, obj in _json_lines(path, "events file"):
+        if isinstance(obj, dict) and "scarab_log" in obj:
+            continue
+        if not isinstance(obj, dict) or not {"t", "input", "value"} <= obj.keys():
+            raise EventsError(f'{where}: expected {{"t": seconds, "input": name, "value": ...}}')
+        t, name = check_time(obj["t"], where), obj["input"]
+        if t < last_t:
+            raise EventsError(f"{where}: events must be in time order ({t:g} comes after {last_t:g})")
+        last_t = t
+        if not isinstance(name, str) or name not in input_types:
+            known = ", ".join(sorted(input_types)) or "none"
+            what = f"'{name}'" if isinstance(name, str) else short(name)
+            raise EventsError(f"{where}: the spec has no input {what} (its inputs: {known})")
+        out.append((t, name, _convert(obj["value"], input_types[name], f"{where}: input '{name}'")))
     return out
 
 
@@ -177,10 +195,10 @@ def load_log(path: str) -> Log:
         UsageError: an MCAP log and no ``mcap`` package to read it.
     """
     try:
-        with open(path, "rb") as fh:
+        with open_regular(path, limits.EVENTS_BYTES, "log") as fh:
             magic = fh.read(len(MCAP_MAGIC))
-    except OSError as exc:
-        raise EventsError(f"{path}: cannot read: {exc.strerror}") from None
+    except FileError as exc:
+        raise EventsError(exc.message, exc.hint) from None
     if magic == MCAP_MAGIC:
         from .mcaplog import read_mcap
 
@@ -188,46 +206,30 @@ def load_log(path: str) -> Log:
     return _read_jsonl(path)
 
 
+#: the kinds of a log's lines, by the key that says which (other keys: a later Scarab's, skipped)
+_KINDS = ("swap", "input", "output", "signal", "truth", "end")
+
+
 def _read_jsonl(path: str) -> Log:
-    with open(path, encoding="utf-8", errors="replace") as fh:
-        try:
-            header = json.loads(fh.readline())
-        except json.JSONDecodeError:
-            header = None
-        log = Log(path, check_header(header, f"{path}:1", path))
-        types = {n: s.get("type", "?") for n, s in log.plan["inputs"].items()}
-        for lineno, line in enumerate(fh, 2):
-            if not line.strip():
-                continue
-            where = f"{path}:{lineno}"
-            try:
-                obj = json.loads(line)
-            except json.JSONDecodeError:
-                obj = None
-            if not isinstance(obj, dict):
-                raise EventsError(f"{where}: damaged line in log (not a JSON object)")
-            t = obj.get("t")
-            if isinstance(t, bool) or not isinstance(t, (int, float)):
-                raise EventsError(f"{where}: damaged line in log ('t' is {t!r}, not a time in seconds)")
-            if "swap" in obj:
-                plan = check_swap(obj["swap"], where)
-                types = {n: s.get("type", "?") for n, s in plan["inputs"].items()}  # the inputs from here on
-                log.events.append((t, SWAP, plan))
-            elif "input" in obj:
-                name = obj["input"]
-                value = obj.get("value")
-                if name in types:
-                    value = _convert(value, types[name], where)
-                log.events.append((t, name, value))
-            elif "output" in obj:
-                log.outputs.append((t, obj["output"], obj.get("value")))
-            elif "signal" in obj:
-                log.signals.append((t, obj["signal"], obj.get("value")))
-            elif "truth" in obj:
-                log.truth.append((t, obj["truth"], check_truth(obj, where)))
-            elif "end" in obj:
-                log.end, log.end_reason = float(t), str(obj["end"])
-            # any other line is from a later Scarab that added a kind: skipped
+    log = records = None
+    for where, obj in _json_lines(path, "log", log=True):
+        if log is None:  # the first line
+            log = Log(path, check_header(obj, f"{path}:1", path))
+            records = Records(log, f"{path}:1")
+            continue
+        if not isinstance(obj, dict):
+            raise EventsError(f"{where}: damaged line in log (not a JSON object)")
+        kind = next((k for k in _KINDS if k in obj), None)
+        if kind is None:
+            continue  # a kind of line from a later Scarab
+        if kind == "swap":
+            records.add("swap", obj.get("t"), None, obj["swap"], where)
+        elif kind == "truth":
+            records.add("truth", obj.get("t"), obj["truth"], obj, where)
+        else:
+            records.add(kind, obj.get("t"), obj[kind], obj.get("value"), where)
+    if log is None:
+        raise EventsError(f"{path}:1: not a Scarab log (it is empty)")
     return log
 
 
