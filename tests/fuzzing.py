@@ -159,6 +159,7 @@ def mutate_json_lines(rng: random.Random, text: str) -> bytes:
     """Hostile edits of a JSON-lines file (events, logs): fields, values, lines."""
     lines = text.split("\n")
     for _ in range(rng.randint(1, 3)):
+        lines = lines or [""]
         k = rng.randrange(len(lines))
         how = rng.choice(["text", "text", "value", "value", "field", "line", "line", "cut"])
         if how == "text":
@@ -328,3 +329,112 @@ def fuzz_files(seed: int, count: int, tally: Tally, kind: str, make: Callable[[s
                 tally.finding(kind, str(exc), data)
             except Exception as exc:  # noqa: BLE001 - what the fuzzer looks for
                 tally.finding(kind, f"{exc.__class__.__name__}: {exc}"[:300], data)
+
+
+# ---- makers: a real file of each kind, and how Scarab reads it ------------------------------
+def _located(exc, path: str, tally: Tally, data: bytes, kind: str) -> str:
+    """'refused' for Scarab's own error naming the file and the line; a finding when it does not."""
+    text = str(exc)
+    if not re.match(rf"{re.escape(path)}:[0-9]+: ", text):
+        tally.finding(kind, f"an error that does not say where: {text[:200]}", data)
+    return "refused"
+
+
+def events_maker(tally: Tally):
+    """An events file for every input of tests/data/properties/all_forms.yaml, read and run."""
+    from scarab.compiler import compile_file
+    from scarab.errors import ScarabError
+    from scarab.runtime.record import read_events
+
+    plan = compile_file(os.path.join(ROOT, "tests", "data", "properties", "all_forms.yaml")).ir
+    inputs = sorted((n, s["type"]) for n, s in plan["inputs"].items())
+
+    def make(d: str):
+        rng = random.Random(1)
+        text = "".join(json.dumps({"t": 0.05 * (k + 1), "input": n, "value": sample_value(rng, t)}) + "\n"
+                       for k, (n, t) in enumerate(inputs * 3))
+
+        def read(path: str) -> str:
+            data = open(path, "rb").read()
+            try:
+                events = read_events(path, dict(inputs))
+            except ScarabError as exc:
+                return _located(exc, path, tally, data, "events")
+            run_briefly(plan, events)
+            return "ran"
+        return text, read
+    return make
+
+
+def log_maker(tally: Tally):
+    """A log of all_forms.yaml run on events, read and replayed (and checked)."""
+    from scarab.cli.runner import replay
+    from scarab.compiler import compile_file
+    from scarab.errors import ScarabError
+    from scarab.runtime.clock import VirtualClock
+    from scarab.runtime.engine import Engine
+    from scarab.runtime.program import Program
+    from scarab.runtime.record import Recorder, ScriptedSource, load_log
+
+    plan = compile_file(os.path.join(ROOT, "tests", "data", "properties", "all_forms.yaml")).ir
+    inputs = sorted((n, s["type"]) for n, s in plan["inputs"].items())
+
+    def make(d: str):
+        from scarab.runtime.typecheck import check_value
+
+        rng = random.Random(2)
+        events = [(0.05 * (k + 1), n, check_value(sample_value(rng, t), t, "fuzz")) for k, (n, t) in
+                  enumerate(inputs * 3)]
+        path = os.path.join(d, "original.log")
+        program = Program(plan)
+        rec = Recorder(path, plan)
+        engine = Engine(program, [ScriptedSource(events)], VirtualClock(), [rec.output], rec)
+        program.on_fault = engine.fault
+        summary = engine.run(0.5)
+        rec.close(summary.t_end, summary.reason)
+        with open(path, encoding="utf-8") as fh:
+            text = fh.read()
+
+        def read(path: str) -> str:
+            data = open(path, "rb").read()
+            try:
+                log = load_log(path)
+                if not log.cut_short:
+                    replay(log, [lambda t, n, v: None])
+            except ScarabError as exc:
+                return _located(exc, path, tally, data, "log")
+            return "replayed"
+        return text, read
+    return make
+
+
+def plan_maker(tally: Tally):
+    """A compiled plan as a file, read and run; half the mutants get their digest again (an edit)."""
+    from scarab.cli.runner import read_plan
+    from scarab.compiler import compile_file
+    from scarab.errors import ScarabError
+    from scarab.runtime.codegen import plan_digest
+    from scarab.runtime.program import Program
+
+    plan = compile_file(os.path.join(ROOT, "tests", "data", "properties", "all_forms.yaml")).ir
+    text = json.dumps(plan, indent=1, sort_keys=True)  # one line per field: a line edit is a field edit
+    rng = random.Random(3)
+
+    def make(d: str):
+        def read(path: str) -> str:
+            data = open(path, "rb").read()
+            try:
+                p = read_plan(path)
+                if rng.random() < 0.5:
+                    p["digest"] = plan_digest(p)  # a deliberate edit, not damage: the code is checked
+                program = Program(p)
+            except ScarabError:
+                return "refused"  # read_plan names the file; scarab run adds it to Program's errors
+            inputs = sorted(program.inputs.items())
+            from scarab.runtime.typecheck import check_value
+            events = [(0.05 * (k + 1), n, check_value(sample_value(rng, t), t, "fuzz"))
+                      for k, (n, t) in enumerate(inputs * 2)]
+            run_briefly(p, events)
+            return "ran"
+        return text, read
+    return make

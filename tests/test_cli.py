@@ -93,7 +93,7 @@ def test_a_plan_edited_after_it_was_built_is_refused(tmp_path):
     r = scarab("run", str(plan), "--sim", "worlds/arena.yaml", "--duration", "1")
     # expect: refused before anything runs, with what to do; no traceback
     assert r.returncode == 1
-    assert r.stderr == ("error: this plan was changed after it was compiled (its digest does not match); "
+    assert r.stderr == (f"error: {plan}: this plan was changed after it was compiled (its digest does not match); "
                         "compile the spec again (scarab build SPEC -o PLAN)\n")
     assert r.stdout == ""
 
@@ -171,7 +171,7 @@ def test_exit_codes_one_per_kind_of_error(tmp_path):
                              "(--serial PORT / --tcpip HOST:PORT)\n")
     r = scarab("run", "specs/simple_wanderer.yaml", "--tcpip", "127.0.0.1:1", "--no-such-option", "1")
     assert r.returncode == 2
-    assert r.stderr.splitlines()[-1] == ("  hint: robot options are listed in docs/khepera.md "
+    assert r.stderr.splitlines()[-1] == ("  hint: scarab run --help lists the robot options "
                                          "(scarab run SPEC --serial PORT, --tcpip HOST:PORT, ...)")
     # expect: a wrong input file is 1, with what is wrong
     plan = tmp_path / "x.plan.json"

@@ -15,3 +15,25 @@ def test_mutated_specs_compile_and_run_or_are_refused_located():
     # expect: no finding; and the mutants exercise both sides (most refused, some run)
     assert tally.findings == [], tally.report()
     assert tally.outcomes["spec: compiled"] > 50 and tally.outcomes["spec: refused"] > 2000
+
+
+def _files(kind: str, maker, seed: int, count: int) -> fuzzing.Tally:
+    tally = fuzzing.Tally()
+    fuzzing.fuzz_files(seed, count, tally, kind, maker(tally))
+    assert tally.findings == [], tally.report()
+    return tally
+
+
+def test_mutated_events_files_run_or_are_refused_with_where():
+    tally = _files("events", fuzzing.events_maker, seed=4, count=1500)
+    assert tally.outcomes["events: ran"] > 100 and tally.outcomes["events: refused"] > 500
+
+
+def test_mutated_logs_replay_or_are_refused_with_where():
+    tally = _files("log", fuzzing.log_maker, seed=5, count=1000)
+    assert tally.outcomes["log: replayed"] > 100 and tally.outcomes["log: refused"] > 300
+
+
+def test_mutated_and_edited_plans_run_or_are_refused():
+    tally = _files("plan", fuzzing.plan_maker, seed=6, count=1000)
+    assert tally.outcomes["plan: ran"] > 100 and tally.outcomes["plan: refused"] > 300

@@ -229,7 +229,12 @@ def run_spec(opts: RunOptions) -> int:
         from .robotrun import robot_setup
 
         links, constants = robot_setup(opts.robot_args, plan, sim=bool(opts.sim), scripted=bool(opts.inputs))
-    program = Program(plan, constants=constants)
+    try:
+        program = Program(plan, constants=constants)
+    except PlanError as exc:
+        if not opts.spec.endswith(".json"):
+            raise  # a plan the compiler just made: a bug, reported as the plan's error
+        raise PlanError(f"{opts.spec}: {exc}") from None  # which file
     sources = []
     sim_handle = None
     # an async signal's results are inputs of the program, but its executor gives them

@@ -19,6 +19,7 @@ process can take the same steps on a program of its own (and hold the same value
 from __future__ import annotations
 
 import heapq
+import warnings
 from typing import Any, Callable, Mapping
 
 from .. import robots
@@ -49,7 +50,9 @@ class ParamError(PlanError):
 
 def _build(plan: dict, source: str, V: list, S: list, K: list, fault, sched, request, bound: list):
     """Run the generated ``build`` of ``source``: the params into ``K``, then (init, events, explainers)."""
-    code = compile(source, f"<scarab plan {plan.get('spec', '?')}>", "exec")
+    with warnings.catch_warnings():  # a plan edited by hand may index a literal: a fault when it runs
+        warnings.simplefilter("ignore", SyntaxWarning)
+        code = compile(source, f"<scarab plan {plan.get('spec', '?')}>", "exec")
     ns: dict[str, Any] = {"__builtins__": _SAFE_BUILTINS}
     exec(code, ns)  # the text is generated from the checked IR only, see codegen
     try:
