@@ -7,6 +7,7 @@ import sys
 from typing import List, Optional
 
 import typer
+from typer.core import TyperCommand
 
 from ..errors import UsageError
 from . import test
@@ -132,7 +133,21 @@ def build(spec: str, output: str = typer.Option(..., "-o", "--output", help="pla
     typer.echo(f"wrote {output}")
 
 
-@command(context_settings={"allow_extra_args": True, "ignore_unknown_options": True})
+class _RunCommand(TyperCommand):
+    """``scarab run``, whose help ends with the robot options (``khepera.options``), made when asked for."""
+
+    @property
+    def epilog(self) -> str:
+        from ..khepera.options import help_text
+
+        return "\b\n" + help_text()  # \b: printed as it is, lines and all
+
+    @epilog.setter
+    def epilog(self, value) -> None:
+        pass
+
+
+@command(cls=_RunCommand, context_settings={"allow_extra_args": True, "ignore_unknown_options": True})
 def run(ctx: typer.Context,
         spec: str = typer.Argument(..., help="a spec (.yaml) or a compiled plan (.plan.json)"),
         inputs: Optional[str] = typer.Option(None, "--inputs", "-i", help="scripted input events (JSON lines)"),

@@ -37,7 +37,7 @@ def robot_setup(args: list[str], plan: dict, sim: bool, scripted: bool) -> tuple
         configs = robot_configs_from_args(args, robots, links=links, default_profile="sim" if sim else None)
     except OptionError as exc:
         if exc.hint is None:
-            exc.hint = "robot options are listed in docs/khepera.md (scarab run SPEC --serial PORT, --tcpip HOST:PORT, ...)"
+            exc.hint = "scarab run --help lists the robot options (scarab run SPEC --serial PORT, --tcpip HOST:PORT, ...)"
         raise
     constants = {("" if n is None else n): robot_constants(cfg) for n, cfg in configs.items()}
     if not links:

@@ -301,3 +301,78 @@ def _default_profile(port: str | None) -> str:
     if port is None or "://" in port:
         return "sim"
     return "khepera"
+
+
+def _d(x: Any) -> str:
+    return f"{x:g}" if isinstance(x, float) else str(x)
+
+
+def help_text() -> str:
+    """The robot options, grouped, with the defaults of the two shipped profiles (``scarab run --help``)."""
+    from .config import from_profile
+
+    real, sim = from_profile("khepera"), from_profile("sim")
+
+    def both(get) -> str:
+        a, b = get(real), get(sim)
+        return f"(default {a})" if a == b else f"(default {a} / {b})"
+
+    def fit(c: RobotConfig) -> str:
+        f = c.ir.fit
+        return f"{f.kind} {_d(f.a)}, {_d(f.b)}"
+
+    groups = [
+        ("Connection", [
+            ("--serial PORT", "a Khepera II on a serial line", ""),
+            ("--tcpip HOST:PORT", "a robot or 'scarab sim serve' over TCP", ""),
+            ("--port URL", "any pyserial URL: rfc2217://, loop://", ""),
+            ("--profile NAME|FILE", "the robot's settings", "(default khepera for --serial, else sim)"),
+            ("--robot NAME[=PORT]", "what follows is that robot's (with robots:)", ""),
+        ]),
+        ("Serial line", [
+            ("--baud N", "bits per second", both(lambda c: c.baud)),
+            ("--bytesize 5..8", "", both(lambda c: c.bytesize)),
+            ("--parity N|E|O|M|S", "", both(lambda c: c.parity)),
+            ("--stopbits 1|1.5|2", "", both(lambda c: _d(c.stopbits))),
+            ("--eol lf|cr|crlf", "how commands end", both(lambda c: c.eol)),
+        ]),
+        ("Timing, in ms", [
+            ("--poll MS", "between requests; 0: it pushes", both(lambda c: _d(c.poll_ms))),
+            ("--reply-timeout MS", "a reply is lost after", both(lambda c: _d(c.reply_timeout_ms))),
+            ("--silence-timeout MS", "the link is down after", both(lambda c: _d(c.silence_timeout_ms))),
+            ("--retry MS", "between attempts to reconnect", both(lambda c: _d(c.retry_ms))),
+            ("--connect-timeout MS", "for the first connection", both(lambda c: _d(c.connect_timeout_ms))),
+        ]),
+        ("Robot", [
+            ("--max-speed N", f"motors clamped to +-N (0..{MODEL.motor_limit})", both(lambda c: c.max_speed)),
+            ("--mm-per-pulse X", "encoder resolution", both(lambda c: _d(c.mm_per_pulse))),
+            ("--axle MM", "wheel base", both(lambda c: _d(c.axle_mm))),
+        ]),
+        ("Infrared", [
+            ("--ir-max-accurate-dist MM", "readings trusted up to", both(lambda c: _d(c.ir.max_dist))),
+            ("--ir-maxaccurate-dist MM", "the same, as the report spells it", ""),
+            ("--ir-lin-a A, --ir-lin-b B", "the reading to mm fit, linear", both(fit)),
+            ("--ir-exp-a A, --ir-exp-b B", "or exponential", ""),
+            ("--ir-N-lin-a ... --ir-N-exp-b", "one sensor's fit (N = 0..7)", ""),
+        ]),
+        ("Obstacle map", [
+            ("--map FILE", "read it, and keep the map in it", ""),
+            ("--mapro FILE", "read it only", ""),
+        ]),
+    ]
+    out = ["Robot options (docs/khepera.md). Defaults: the khepera profile's, then the",
+           "sim profile's where they differ. A value follows its option, or comes after =."]
+    for title, rows in groups:
+        out.append(f"{title}:")
+        for opt, what, default in rows:
+            line = f"  {opt:<30} {what}".rstrip()
+            if default and not what:
+                line = f"  {opt:<30} {default}"
+            elif default and len(line) + 1 + len(default) <= 76:
+                line += " " + default
+            elif default:
+                out.append(line)
+                line = " " * 33 + default
+            out.append(line)
+    return "\n".join(out)
+
