@@ -112,7 +112,7 @@ def test_a_string_doubling_each_tick_stops_at_the_item_limit(run_spec):
           s: {fold: tick, init: '"ab"', step: s ++ s}
         outputs: {n: s}
     """, [(t, "tick", True) for t in range(1, 21)])
-    assert faults[0] == (19.0, "s", "a string of 1,048,576 items is longer than the limit of 1,000,000")
+    assert faults[0] == (19.0, "s", "a string of 1,048,576 characters is longer than the limit of 1,000,000")
 
 
 def test_an_int_squared_each_tick_stops_at_the_digit_limit(run_spec):
@@ -179,7 +179,7 @@ def test_show_of_a_value_past_the_item_limit(run_spec):
         inputs: {n: Int}
         outputs: {t: 'show(range(n))'}
     """, [(1, "n", 100_000), (2, "n", 300_000)])
-    assert faults == [(2.0, "output:t", "a string of 2,288,890 items is longer than the limit of 1,000,000")]
+    assert faults == [(2.0, "output:t", "a string of 2,288,890 characters is longer than the limit of 1,000,000")]
 
 
 # ---- 15: Ints at the edges ------------------------------------------------------------

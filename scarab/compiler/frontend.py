@@ -18,6 +18,7 @@ from ..dsl import ast as A
 from ..dsl.parser import ParseError, parse_expr
 from ..forms import EXPRESSION, OUTPUT, WRITTEN
 from ..forms.base import Duration
+from ..runtime.typecheck import short
 from .diagnostics import Diagnostic, SourceCache, Span, SpecError, did_you_mean
 from .loader import Document, Path
 from .schema import FORMS, InputDecl, SpecModel, UseEntry, parse_duration
@@ -83,14 +84,6 @@ _TOKEN = re.compile(r'[A-Za-z0-9_.]+|"(?:[^"\\\n]|\\.)*"|\S')
 _FIELD_NAME = re.compile(r"[a-z_][A-Za-z0-9_]*")
 
 
-def _short(value: Any) -> str:
-    """A value for a message, cut to a readable length."""
-    if isinstance(value, int) and not isinstance(value, bool) and not -10**40 < value < 10**40:
-        return "a number of more than 40 digits"
-    text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
-
-
 def _relocate(node: A.Node, doc: Document, at: Path) -> A.Node:
     pos = doc.scalars.get(at)
     for n in A.walk(node):
@@ -153,7 +146,7 @@ class Frontend:
             fields = []
             for k, v in value.items():
                 if not _FIELD_NAME.fullmatch(str(k)):
-                    self.error(f"{_short(k)} is not a field name", self.doc.spans.get(at + (k, "<key>")) or span,
+                    self.error(f"{short(k)} is not a field name", self.doc.spans.get(at + (k, "<key>")) or span,
                                "field names start with a lower-case letter, then letters, digits and _")
                     return None
                 sub = self.expr(v, at + (k,), depth + 1)
@@ -193,7 +186,8 @@ class Frontend:
     def literal(self, value: bool | int | float, at: Path) -> A.Node:
         """A number or a bool YAML read, as the AST its text parses to (``-2`` is a minus of ``2``)."""
         pos = self.doc.scalars.get(at)
-        here = (lambda c: pos.at(1, c)) if pos is not None else (lambda c: (self.doc.span(at).line, c))
+        span = self.doc.span(at)
+        here = (lambda c: pos.at(1, c)) if pos is not None else (lambda c: (span.line, span.col + c - 1))
         text = repr(value)
         node: A.Node = A.Lit(abs(value) if text.startswith("-") else value)
         node.line, node.col = here(2 if text.startswith("-") else 1)
@@ -226,7 +220,7 @@ class Frontend:
                 line, col = pos.at(1, 1)
                 span = Span(self.doc.path, line, col, line, col + len(value))
             return value, span
-        self.error(f"expected the name of a signal, found {_short(value)}", at,
+        self.error(f"expected the name of a signal, found {short(value)}", at,
                    "define the expression as a signal of its own and name it here")
         return None
 
@@ -430,11 +424,11 @@ class Frontend:
         """Seconds for a duration field; None (and an error) when it is not a positive duration in its bounds."""
         seconds = parse_duration(value[f.name])
         if seconds is None or seconds <= 0:
-            self.error(f"'{f.name}' must be a positive duration like 100ms, 3s or 2min, not {_short(value[f.name])}",
+            self.error(f"'{f.name}' must be a positive duration like 100ms, 3s or 2min, not {short(value[f.name])}",
                        at + (f.name,))
             return None
         if not f.least <= seconds <= f.most:
-            self.error(f"'{f.name}' must be from {f.least:g} to {f.most:g} seconds, not {_short(value[f.name])}",
+            self.error(f"'{f.name}' must be from {f.least:g} to {f.most:g} seconds, not {short(value[f.name])}",
                        at + (f.name,))
             return None
         return seconds

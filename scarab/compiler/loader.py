@@ -98,8 +98,7 @@ def read_spec(path: str, budget: int, sources: SourceCache) -> str:
 
 
 _NAMES = {0: "NUL", 7: "bell", 8: "backspace", 0x0B: "vertical tab", 0x0C: "form feed",
-          0x1B: "escape", 0x7F: "delete", 0xFEFF: "byte-order mark", 0xFFFE: "noncharacter",
-          0xFFFF: "noncharacter"}
+          0x1B: "escape", 0x7F: "delete", 0xFFFE: "a noncharacter", 0xFFFF: "a noncharacter"}
 
 
 def _check_characters(path: str, text: str, sources: SourceCache) -> None:
@@ -107,7 +106,7 @@ def _check_characters(path: str, text: str, sources: SourceCache) -> None:
     m = UNPRINTABLE.search(text)
     if m is not None:
         code = ord(m.group())
-        name = _NAMES.get(code, "a control character" if code < 0xA0 else "a surrogate")
+        name = _NAMES.get(code, "a control character")
         line, col = position(text, m.start())
         raise _fail(f"character U+{code:04X} ({name}) cannot be in a spec", Span(path, line, col), sources,
                     "remove it; inside a string, write it as an escape such as \\n or \\t")

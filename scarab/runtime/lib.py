@@ -50,12 +50,16 @@ def charge(n: int) -> None:
                         "(the most one tick may do)")
 
 
+def _too_long(xs, n: int) -> EvalError:
+    what = "a string of {:,} characters" if isinstance(xs, str) else "a list of {:,} items"
+    return EvalError(f"{what.format(n)} is longer than the limit of {limits.ITEMS:,}")
+
+
 def items(xs):
     """A list or string built at run time, if it is within ``limits.ITEMS``; charged to the tick."""
     n = len(xs)
     if n > limits.ITEMS:
-        what = "a string of" if isinstance(xs, str) else "a list of"
-        raise EvalError(f"{what} {n:,} items is longer than the limit of {limits.ITEMS:,}")
+        raise _too_long(xs, n)
     charge(n)
     return xs
 
@@ -161,8 +165,7 @@ def concat(xss):
 def append(a, b):
     """``a ++ b`` (strings or lists), within ``limits.ITEMS``."""
     if len(a) + len(b) > limits.ITEMS:
-        what = "a string of" if isinstance(a, str) else "a list of"
-        raise EvalError(f"{what} {len(a) + len(b):,} items is longer than the limit of {limits.ITEMS:,}")
+        raise _too_long(a, len(a) + len(b))
     charge(len(a) + len(b))
     return a + b
 
