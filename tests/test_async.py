@@ -315,10 +315,10 @@ def test_a_failure_in_the_worker_is_a_runtime_error_with_its_words(spec_file):
     robot = Robot()
     out, program, _, inputs = run(plan, [(0.2, "k", 2), (0.5, "sensor", 1)], clock=WallClock(), robot=robot)
     [f] = program.faults_seen
-    assert (f.node, f.message) == ("ratio", "range of 2000000 numbers is longer than the limit of 1000000")
+    assert (f.node, f.message) == ("ratio", "range of 2,000,000 numbers is longer than the limit of 1,000,000")
     assert robot.faults == [(round(f.t, 9), f"{f.location}: {f.message}")]
     assert [v for _, n, v in inputs if n == "ratio"] == [
-        {"request": 1, "result": [], "error": "range of 2000000 numbers is longer than the limit of 1000000"}]
+        {"request": 1, "result": [], "error": "range of 2,000,000 numbers is longer than the limit of 1,000,000"}]
     assert outputs(out, "o") == []
 
 

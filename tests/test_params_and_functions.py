@@ -33,8 +33,9 @@ def test_a_param_that_reaches_itself_through_a_function_is_a_cycle(spec_file):
     with pytest.raises(SpecError) as info:
         compile_file(path)
     assert info.value.render().replace(path, "spec.yaml") == (
-        "spec.yaml:5:6: error: params depend on each other in a cycle: p -> p\n"
-        " 5 |   p: f(1)\n"
-        "   |      ^\n"
-        "  note: 'p' reads 'p' at spec.yaml:5:6\n"
-        "  hint: give one of them a value that does not mention the others")
+        "spec.yaml:3:16: error: params and functions depend on each other in a cycle: f -> p -> f\n"
+        " 3 |   f: \\x -> x + p\n"
+        "   |                ^\n"
+        "  note: 'f' reads 'p' at spec.yaml:3:16\n"
+        "  note: 'p' reads 'f' at spec.yaml:5:6\n"
+        "  hint: give the param a value that does not call the function")

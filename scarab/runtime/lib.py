@@ -131,7 +131,9 @@ def max_of(xs):
 def range_of(a: int, b: int | None = None) -> list[int]:
     lo, hi = (0, a) if b is None else (a, b)
     if hi - lo > MAX_RANGE:
-        raise EvalError(f"range of {number(hi - lo)} numbers is longer than the limit of {MAX_RANGE:,}")
+        n = hi - lo
+        size = f"{n:,}" if n < 10**18 else number(n)
+        raise EvalError(f"range of {size} numbers is longer than the limit of {MAX_RANGE:,}")
     charge(max(hi - lo, 0))
     return list(range(lo, hi))
 
