@@ -249,6 +249,27 @@ def test_a_failed_computation_is_a_runtime_error_of_the_async_signal_and_stops_t
     assert program.value("ratio") == 2
 
 
+def test_a_computation_has_the_work_of_a_tick_of_its_own(spec_file):
+    # heavy's tick goes through 9 million list items of its 10 million; the computation it
+    # asked in that tick goes through 8.1 million more: it runs on a budget of its own, not on what is left
+    plan = plan_of(spec_file, """
+        name: work
+        inputs: {go: Int}
+        signals:
+          heavy: 'sum(map(\\i -> len(range(1000000)), range(go)))'
+          total: {async: 'sum(map(\\i -> len(range(100000 * go)), range(go)))', on: go}
+        outputs: {h: heavy, t: total}
+    """)
+    out, program, _, _ = run(plan, [(1.0, "go", 9)])
+    assert program.faults_seen == []
+    assert outputs(out, "t") == [(1.1, 8_100_000)]
+    # and a computation that goes through more than a tick may is a runtime error in words
+    out, program, _, _ = run(plan, [(1.0, "go", 10)])
+    assert [(f.node, f.message) for f in program.faults_seen] == [
+        ("heavy", "this tick goes through more than 10,000,000 list items (the most one tick may do)"),
+        ("total", "this tick goes through more than 10,000,000 list items (the most one tick may do)")]
+
+
 def test_lockstep_runs_with_an_async_signal_are_the_same_bit_for_bit_and_replay(spec_file):
     from scarab.sim import load_world, make_sim_sources
 

@@ -107,7 +107,8 @@ class NodeCode:
         """Write ``def name(x3, x5): return e`` in checked form, over the nodes ``e`` reads; return them.
 
         The function reads no state: its arguments are the values of those nodes, in
-        the order returned (an ``async`` computation runs it off the tick).
+        the order returned (an ``async`` computation runs it off the tick).  It has the
+        work of a tick of its own (``limits.TICK_WORK``), whatever the tick before it did.
         """
         reads = nodes_read(e)
         loc, self.E.loc = self.E.loc, {k: f"x{k}" for k in reads}
@@ -116,6 +117,8 @@ class NodeCode:
         finally:
             self.E.loc = loc
         self(f"def {name}({', '.join(f'x{k}' for k in reads)}):")
+        if self.E.work:
+            self(f"    {self.E.rt('tick')}()")
         self(f"    return {body}")
         return reads
 
