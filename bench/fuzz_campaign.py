@@ -34,12 +34,17 @@ def cli_checks(seed: int, count: int, tally: fuzzing.Tally) -> None:
     texts = [t for _, t in corpus]
     rng = random.Random(seed)
     with tempfile.TemporaryDirectory(prefix="scarab-fuzz-") as d:
+        files, users = fuzzing.place(d, corpus)
         for _ in range(count):
             name, text = rng.choice(corpus)
             data = fuzzing.mutate_text(rng, text, texts)
             path = os.path.join(d, name)
             with open(path, "wb") as fh:
                 fh.write(data)
+            if users.get(name):  # a module: check a spec that uses it
+                path = os.path.join(d, "spec.yaml")
+                with open(path, "w", encoding="utf-8") as fh:
+                    fh.write(rng.choice(users[name]))
             try:
                 r = subprocess.run([sys.executable, "-m", "scarab", "check", path], capture_output=True,
                                    timeout=fuzzing.SECONDS * 3, cwd=ROOT)
@@ -50,6 +55,9 @@ def cli_checks(seed: int, count: int, tally: fuzzing.Tally) -> None:
             if r.returncode not in (0, 1) or "Traceback" in err or "internal error" in err:
                 tally.finding("cli", f"exit {r.returncode}: {err[-300:]}", data)
             tally.outcomes[f"cli: exit {r.returncode}"] += 1
+            if name in files:  # the module as it was
+                with open(os.path.join(d, name), "w", encoding="utf-8") as fh:
+                    fh.write(files[name])
 
 
 def main() -> int:

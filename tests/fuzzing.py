@@ -77,20 +77,67 @@ def shipped_specs() -> list[tuple[str, str]]:
     return out
 
 
+def _strings(tree: ast.Module) -> dict[str, str]:
+    """The module-level names of a test file bound to a string (``MANUAL = \"\"\"...\"\"\"``)."""
+    out = {}
+    for node in tree.body:
+        if (isinstance(node, ast.Assign) and len(node.targets) == 1 and isinstance(node.targets[0], ast.Name)
+                and isinstance(node.value, ast.Constant) and isinstance(node.value.value, str)):
+            out[node.targets[0].id] = node.value.value
+    return out
+
+
+def _module_written(node: ast.AST, strings: dict[str, str]) -> tuple[str, str] | None:
+    """(file name, text) when ``node`` is ``spec_file(TEXT, "m.yaml")`` (or ``name="m.yaml"``): a module."""
+    if not (isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id == "spec_file"
+            and node.args):
+        return None
+    names = node.args[1:2] + [k.value for k in node.keywords if k.arg == "name"]
+    if not (names and isinstance(names[0], ast.Constant) and isinstance(names[0].value, str)):
+        return None
+    text = node.args[0]
+    if isinstance(text, ast.Name):
+        text = ast.Constant(strings.get(text.id))
+    if not isinstance(text, ast.Constant) or not isinstance(text.value, str) or names[0].value == "spec.yaml":
+        return None
+    return names[0].value, textwrap.dedent(text.value).lstrip("\n")
+
+
 def test_specs() -> list[tuple[str, str]]:
-    """(name, text) of every spec written as a string in the tests (``name: ...`` first)."""
-    out = []
+    """(name, text) of every spec written as a string in the tests (``name: ...`` first).
+
+    A spec the tests write as a module (``spec_file(MANUAL, name="manual.yaml")``) has its
+    own file name, so that the specs that use it find it (see ``fuzz_specs``).
+    """
+    out, modules = [], {}
     for name in sorted(os.listdir(os.path.join(ROOT, "tests"))):
         if not (name.startswith("test_") and name.endswith(".py")):
             continue
         with open(os.path.join(ROOT, "tests", name), encoding="utf-8") as fh:
             tree = ast.parse(fh.read())
+        strings = _strings(tree)
         for node in ast.walk(tree):
+            module = _module_written(node, strings)
+            if module is not None:
+                modules.setdefault(*module)
             if isinstance(node, ast.Constant) and isinstance(node.value, str):
                 text = textwrap.dedent(node.value).lstrip("\n")
-                if text.startswith("name:") and "\n" in text.strip():
+                if text.startswith("name:") and "\n" in text.strip() and text not in modules.values():
                     out.append(("spec.yaml", text))
-    return out
+    return out + sorted(modules.items())
+
+
+#: words of the async form, robot constants, host inputs and module inputs
+NEWER = re.compile(r"async:|pending:|\b(axle|mm_per_pulse|max_speed|speed_unit|robot_radius|ir_max_dist|"
+                   r"ir_calibration|ir_sensors)\b|\b(keys|mouse)\.|^\s+inputs: *\{", re.M)
+
+
+def newer_forms(corpus: list[tuple[str, str]]) -> list[tuple[str, str]]:
+    """The specs of ``corpus`` that use the async form, robot constants, host inputs or
+    bind a module's inputs, and the files they use."""
+    specs = [(n, t) for n, t in corpus if NEWER.search(t)]
+    used = [(n, t) for n, t in corpus if n != "spec.yaml" and any(n in u for _, u in specs)]
+    return specs + [f for f in used if f not in specs]
 
 
 # ---- mutations ---------------------------------------------------------------------------
@@ -232,14 +279,17 @@ def run_briefly(plan: dict, events: list, duration: float = 0.3) -> None:
     """Run a plan on ``events`` for ``duration`` seconds of virtual time (faults are fine)."""
     from scarab.runtime.clock import VirtualClock
     from scarab.runtime.engine import Engine
+    from scarab.runtime.executor import executor_for
     from scarab.runtime.program import Program
     from scarab.runtime.record import ScriptedSource
     from scarab.runtime.values import to_json
 
     program = Program(plan)
     sink = []
-    engine = Engine(program, [ScriptedSource(events, "fuzz", program.inputs)], VirtualClock(),
-                    [lambda t, n, v: sink.append(json.dumps(to_json(v)))])
+    clock = VirtualClock()
+    executor = executor_for(program, clock)  # async signals compute, on the virtual clock
+    engine = Engine(program, [ScriptedSource(events, "fuzz", program.inputs)] + ([executor] if executor else []),
+                    clock, [lambda t, n, v: sink.append(json.dumps(to_json(v)))])
     program.on_fault = engine.fault
     engine.run(duration)
 
@@ -270,43 +320,73 @@ def sample_value(rng: random.Random, type_text: str):
     return make(parse(type_text))
 
 
+def place(d: str, corpus: list[tuple[str, str]]) -> tuple[dict[str, str], dict[str, list[str]]]:
+    """Write every named file of ``corpus`` into ``d`` (the first of a name); return them, and
+    for each the texts that name it (so a mutant of a module is compiled through a spec that
+    uses it, and a mutant of a spec finds its modules intact)."""
+    texts = [t for _, t in corpus]
+    files = dict(reversed([(n, t) for n, t in corpus if n != "spec.yaml"]))
+    users = {n: [u for u in texts if u != t and re.search(rf"\b{re.escape(n)}\b", u)] for n, t in files.items()}
+    os.mkdir(os.path.join(d, "lib.yaml"))  # a directory a mutant may use as a module
+    for n, t in files.items():
+        with open(os.path.join(d, n), "w", encoding="utf-8") as fh:
+            fh.write(t)
+    return files, users
+
+
 def fuzz_specs(seed: int, count: int, tally: Tally, corpus: list[tuple[str, str]] | None = None,
                run: bool = True) -> None:
     """``count`` mutants of the corpus through the compiler (and, when they compile, a short run)."""
-    from scarab.compiler import SpecError, compile_file
-    from scarab.runtime.typecheck import check_value
-
     corpus = corpus or shipped_specs() + test_specs()
     texts = [t for _, t in corpus]
     rng = random.Random(seed)
     with tempfile.TemporaryDirectory(prefix="scarab-fuzz-") as d:
-        os.mkdir(os.path.join(d, "lib.yaml"))  # a directory a mutant may use as a module
+        files, users = place(d, corpus)
         for _ in range(count):
             name, text = rng.choice(corpus)
             data = mutate_text(rng, text, texts)
             path = os.path.join(d, name)
             with open(path, "wb") as fh:
                 fh.write(data)
+            if users.get(name):  # a module: compile a spec that uses it
+                path = os.path.join(d, "spec.yaml")
+                with open(path, "w", encoding="utf-8") as fh:
+                    fh.write(rng.choice(users[name]))
             try:
-                with deadline():
-                    try:
-                        plan = compile_file(path)
-                    except SpecError as exc:
-                        why = check_diagnostics(exc, path)
-                        if why:
-                            tally.finding("spec", why, data)
-                        tally.outcomes["spec: refused"] += 1
-                        continue
-                    tally.outcomes["spec: compiled"] += 1
-                    if run:
-                        inputs = sorted((n, s["type"]) for n, s in plan.ir["inputs"].items())
-                        events = [(0.05 * (k + 1), n, check_value(sample_value(rng, t), t, "fuzz"))
-                                  for k, (n, t) in enumerate(inputs * 2)]
-                        run_briefly(plan.ir, events)
-            except Hang as exc:
-                tally.finding("spec", str(exc), data)
-            except Exception as exc:  # noqa: BLE001 - what the fuzzer looks for
-                tally.finding("spec", f"{exc.__class__.__name__}: {exc}"[:300], data)
+                _one_spec(path, data, rng, tally, run)
+            finally:
+                if name in files:  # the module as it was, for the mutants after this one
+                    with open(os.path.join(d, name), "w", encoding="utf-8") as fh:
+                        fh.write(files[name])
+
+
+def _one_spec(path: str, data: bytes, rng: random.Random, tally: Tally, run: bool) -> None:
+    """Compile the spec at ``path`` (``data``: the mutant in it or in a module it uses), and run it briefly."""
+    from scarab.compiler import SpecError, compile_file
+    from scarab.runtime.typecheck import check_value
+
+    try:
+        with deadline():
+            try:
+                plan = compile_file(path)
+            except SpecError as exc:
+                why = check_diagnostics(exc, path)
+                if why:
+                    tally.finding("spec", why, data)
+                tally.outcomes["spec: refused"] += 1
+                return
+            tally.outcomes["spec: compiled"] += 1
+            if run:
+                program_inputs = {n: s["type"] for n, s in plan.ir["inputs"].items()}
+                asyncs = {n["name"] for n in plan.ir["nodes"] if n["kind"] == "async"}
+                inputs = sorted((n, t) for n, t in program_inputs.items() if n not in asyncs)
+                events = [(0.05 * (k + 1), n, check_value(sample_value(rng, t), t, "fuzz"))
+                          for k, (n, t) in enumerate(inputs * 2)]
+                run_briefly(plan.ir, events)
+    except Hang as exc:
+        tally.finding("spec", str(exc), data)
+    except Exception as exc:  # noqa: BLE001 - what the fuzzer looks for
+        tally.finding("spec", f"{exc.__class__.__name__}: {exc}"[:300], data)
 
 
 def fuzz_files(seed: int, count: int, tally: Tally, kind: str, make: Callable[[str], tuple[str, Callable]]) -> None:

@@ -17,6 +17,16 @@ def test_mutated_specs_compile_and_run_or_are_refused_located():
     assert tally.outcomes["spec: compiled"] > 50 and tally.outcomes["spec: refused"] > 2000
 
 
+def test_mutated_async_robot_constant_host_and_module_input_specs():
+    # the newer forms get mutants of their own: in the whole corpus they are a few among many
+    corpus = fuzzing.newer_forms(fuzzing.shipped_specs() + fuzzing.test_specs())
+    assert len(corpus) > 30 and {"manual.yaml", "half.yaml"} <= {n for n, _ in corpus}
+    tally = fuzzing.Tally()
+    fuzzing.fuzz_specs(seed=11, count=1000, tally=tally, corpus=corpus)
+    assert tally.findings == [], tally.report()
+    assert tally.outcomes["spec: compiled"] > 30 and tally.outcomes["spec: refused"] > 700
+
+
 def _files(kind: str, maker, seed: int, count: int) -> fuzzing.Tally:
     tally = fuzzing.Tally()
     fuzzing.fuzz_files(seed, count, tally, kind, maker(tally))
