@@ -219,7 +219,7 @@ def mutate_json_lines(rng: random.Random, text: str) -> bytes:
                 continue
             if not isinstance(obj, dict):
                 continue
-            keys = sorted(obj) + ["t", "input", "value", "output", "plan", "end", "scarab_log", "zzz"]
+            keys = sorted(obj) + ["t", "input", "value", "output", "plan", "end", "scarab_log", "constants", "zzz"]
             key = rng.choice(keys)
             if how == "field" and key in obj and rng.random() < 0.5:
                 del obj[key]

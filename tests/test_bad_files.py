@@ -215,6 +215,28 @@ def test_a_damaged_log_says_where_and_what(tmp_path, edit, message):
     assert _damage(tmp_path, edit) == f"error: {message}\n"
 
 
+@pytest.mark.parametrize("constants, message", [
+    ("axle", "bad.log:1: the log's header is damaged ('constants' is 'axle')"),
+    ({"": 5}, "bad.log:1: the log's header is damaged (the constants of robot '' are 5)"),
+    ({"": {"axle": "x"}}, "bad.log:1: the log's robot constants cannot be used: constant 'axle': expected a Float, "
+                          "got 'x'"),
+])
+def test_a_log_whose_robot_constants_are_damaged(tmp_path, constants, message):
+    spec = tmp_path / "c.yaml"
+    spec.write_text("name: c\ninputs: {k: Int}\noutputs: {o: 'axle * float(k)'}\n")
+    events = tmp_path / "c.jsonl"
+    events.write_text('{"t": 0.1, "input": "k", "value": 2}\n')
+    log = tmp_path / "run.log"
+    assert scarab("run", str(spec), "--inputs", str(events), "--record", str(log)).returncode == 0
+    lines = log.read_text().splitlines()
+    header = json.loads(lines[0])
+    assert header["constants"] == {"": {"axle": 53.0}}  # the run's, so a replay uses them
+    bad = tmp_path / "bad.log"
+    bad.write_text(_with(dict(header, constants=constants), lines[1:]))
+    r = scarab("replay", str(bad))
+    assert (r.returncode, r.stderr.replace(str(bad), "bad.log")) == (1, f"error: {message}\n")
+
+
 # ---- 20: plan files ---------------------------------------------------------------------------
 @pytest.mark.parametrize("data, message", [
     (b"null", "{p} is not a Scarab plan (make one with scarab build SPEC -o {p})"),

@@ -173,7 +173,7 @@ class Log:
 
 
 #: what a header may hold besides its version and plan, and the type each must have
-_HEADER_FIELDS = {"params": dict, "world": dict, "truth": dict, "signals": list, "ends": bool}
+_HEADER_FIELDS = {"params": dict, "world": dict, "truth": dict, "signals": list, "ends": bool, "constants": dict}
 
 
 def check_header(header: Any, where: str, path: str) -> dict:
@@ -191,6 +191,10 @@ def check_header(header: Any, where: str, path: str) -> dict:
     for key, kind in _HEADER_FIELDS.items():
         if key in header and not isinstance(header[key], kind):
             raise EventsError(f"{where}: the log's header is damaged ('{key}' is {short(header[key])})")
+    for robot, values in header.get("constants", {}).items():  # robot -> name -> value
+        if not isinstance(values, dict):
+            raise EventsError(f"{where}: the log's header is damaged (the constants of robot '{robot}' are "
+                              f"{short(values)})")
     return header
 
 
