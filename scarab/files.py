@@ -121,7 +121,10 @@ def parse_json(text: str, depth: int) -> Any:
         return json.loads(text)
     except json.JSONDecodeError as exc:
         end = exc.pos >= len(text.rstrip())
-        what = "it ends before its JSON does" if end else exc.msg
+        if exc.msg.startswith("Unterminated string"):  # exc.pos: where the string starts
+            what = "a string starts here and is not closed"
+        else:
+            what = "it ends before its JSON does" if end else exc.msg
         raise FileError(f"not JSON: {what}", exc.lineno, exc.colno) from None
     except ValueError:  # an integer of more digits than Python reads (4,300)
         m = _LONG.search(text)

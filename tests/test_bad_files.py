@@ -40,6 +40,8 @@ def run_events(tmp_path, data: bytes | str, spec: str = CLICKS):
      "ev.jsonl:1: the JSON value nests more than 256 levels deep (column 297)"),
     ('{"t": 1, "input": "is_clicked", "value": true',  # an unterminated last line: where it ends
      "ev.jsonl:1: not JSON: it ends before its JSON does (column 46)"),
+    ('{"t": 1, "input": "is_clicked", "value": true}\n{"t": 2, "input": "is_cl',  # cut inside a string
+     "ev.jsonl:2: not JSON: a string starts here and is not closed (column 19)"),
     ('{"t": "1", "input": "is_clicked", "value": true}',
      "ev.jsonl:1: 't' must be a number of seconds >= 0, not '1'"),
 ])
