@@ -325,15 +325,24 @@ DEEP = {  # each construct nested as deep as the language allows
 def test_every_construct_nested_to_the_limit_compiles_and_runs(spec_file, name):
     n = limits.EXPR_DEPTH - 3  # room for the function's lambda and the call around it
     e = DEEP[name](n)
+    # an async signal's result is plain data: not a record
+    computed = "" if name in ("record", "update") else f"  a: {{async: '{e}', on: x}}\n"
+    # and in a module whose inputs the use: entry binds
+    spec_file("name: m\ninputs: {x: Int, f: Float, b: Bool, s: String}\nfunctions:\n  h: '\\v -> v'\n"
+              f"signals:\n  out: '{e}'\n", name="m.yaml")
     plan = compile_file(spec_file(
         "name: t\ninputs: {x: Int, f: Float, b: Bool, s: String}\n"
+        "use: [{module: m.yaml, as: m, inputs: {x: x + 1, f: f, b: b, s: s}}]\n"
         "functions:\n  h: '\\v -> v'\n"
         f"  g: '\\x, f, b, s -> {e}'\n"
-        f"signals:\n  z: '{e}'\n  w: {{fold: x, init: '{e}', step: '{e}'}}\n"
-        "outputs: {o: 'g(x, f, b, s)', z: z, w: w}\n"))
+        f"signals:\n  z: '{e}'\n  w: {{fold: x, init: '{e}', step: '{e}'}}\n{computed}"
+        "outputs: {o: 'g(x, f, b, s)', z: z, w: w, i: m.out}\n"))
     program = plan.instantiate()
     program.push("x", 1, 0.1)
     assert program.faults == []
+    if computed:  # the computation itself, as an executor runs it
+        state = program.S[program.asyncs["a"]]
+        state.compute(*state.args)
 
 
 def test_the_deepest_expression_is_refused_one_level_deeper(spec_file):
