@@ -1,9 +1,11 @@
 """A long fuzzing campaign: tests/fuzzing.py's mutants, many more than the test suite runs.
 
-Usage: python bench/fuzz_campaign.py [--seed 1] [--specs 50000] [--events 15000] [--logs 15000]
-       [--plans 15000] [--cli 500] [--out DIR]
+Usage: python bench/fuzz_campaign.py [--seed 1] [--specs 50000] [--newer 10000] [--events 15000]
+       [--logs 15000] [--plans 15000] [--cli 500] [--out DIR]
 
 Specs go through the compiler in this process (and, when they compile, run briefly);
+``--newer`` more of them are mutants of the specs with async signals, robot constants,
+host inputs or bound module inputs only (``fuzzing.newer_forms``);
 ``--cli`` of them also through ``scarab check`` in a subprocess, which must exit 0 or 1
 with no traceback.  Events files, logs and plans go through their readers, then run or
 replay.  Every finding (tests/fuzzing.py says what one is) is written to ``--out`` with
@@ -15,10 +17,8 @@ from __future__ import annotations
 import argparse
 import os
 import platform
-import random
 import subprocess
 import sys
-import tempfile
 import time
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
@@ -30,40 +30,24 @@ import fuzzing  # noqa: E402
 
 def cli_checks(seed: int, count: int, tally: fuzzing.Tally) -> None:
     """Mutated specs through ``scarab check``: exit 0 or 1, never a traceback or exit 70."""
-    corpus = fuzzing.shipped_specs() + fuzzing.test_specs()
-    texts = [t for _, t in corpus]
-    rng = random.Random(seed)
-    with tempfile.TemporaryDirectory(prefix="scarab-fuzz-") as d:
-        files, users = fuzzing.place(d, corpus)
-        for _ in range(count):
-            name, text = rng.choice(corpus)
-            data = fuzzing.mutate_text(rng, text, texts)
-            path = os.path.join(d, name)
-            with open(path, "wb") as fh:
-                fh.write(data)
-            if users.get(name):  # a module: check a spec that uses it
-                path = os.path.join(d, "spec.yaml")
-                with open(path, "w", encoding="utf-8") as fh:
-                    fh.write(rng.choice(users[name]))
-            try:
-                r = subprocess.run([sys.executable, "-m", "scarab", "check", path], capture_output=True,
-                                   timeout=fuzzing.SECONDS * 3, cwd=ROOT)
-            except subprocess.TimeoutExpired:
-                tally.finding("cli", "scarab check did not end", data)
-                continue
-            err = r.stderr.decode("utf-8", "replace")
-            if r.returncode not in (0, 1) or "Traceback" in err or "internal error" in err:
-                tally.finding("cli", f"exit {r.returncode}: {err[-300:]}", data)
-            tally.outcomes[f"cli: exit {r.returncode}"] += 1
-            if name in files:  # the module as it was
-                with open(os.path.join(d, name), "w", encoding="utf-8") as fh:
-                    fh.write(files[name])
+    for _, path, data in fuzzing.spec_mutants(seed, count, fuzzing.shipped_specs() + fuzzing.test_specs()):
+        try:
+            r = subprocess.run([sys.executable, "-m", "scarab", "check", path], capture_output=True,
+                               timeout=fuzzing.SECONDS * 3, cwd=ROOT)
+        except subprocess.TimeoutExpired:
+            tally.finding("cli", "scarab check did not end", data)
+            continue
+        err = r.stderr.decode("utf-8", "replace")
+        if r.returncode not in (0, 1) or "Traceback" in err or "internal error" in err:
+            tally.finding("cli", f"exit {r.returncode}: {err[-300:]}", data)
+        tally.outcomes[f"cli: exit {r.returncode}"] += 1
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--specs", type=int, default=50_000)
+    ap.add_argument("--newer", type=int, default=10_000)
     ap.add_argument("--events", type=int, default=15_000)
     ap.add_argument("--logs", type=int, default=15_000)
     ap.add_argument("--plans", type=int, default=15_000)
@@ -72,7 +56,9 @@ def main() -> int:
     args = ap.parse_args()
     print(f"python {platform.python_version()}, {platform.system()}, {os.cpu_count()} cores, seed {args.seed}")
     tally = fuzzing.Tally()
+    newer = fuzzing.newer_forms(fuzzing.shipped_specs() + fuzzing.test_specs())
     runs = [("specs", args.specs, lambda n: fuzzing.fuzz_specs(args.seed, n, tally)),
+            ("specs of the newer forms", args.newer, lambda n: fuzzing.fuzz_specs(args.seed, n, tally, corpus=newer)),
             ("events files", args.events,
              lambda n: fuzzing.fuzz_files(args.seed, n, tally, "events", fuzzing.events_maker(tally))),
             ("logs", args.logs, lambda n: fuzzing.fuzz_files(args.seed, n, tally, "log", fuzzing.log_maker(tally))),

@@ -334,10 +334,10 @@ def place(d: str, corpus: list[tuple[str, str]]) -> tuple[dict[str, str], dict[s
     return files, users
 
 
-def fuzz_specs(seed: int, count: int, tally: Tally, corpus: list[tuple[str, str]] | None = None,
-               run: bool = True) -> None:
-    """``count`` mutants of the corpus through the compiler (and, when they compile, a short run)."""
-    corpus = corpus or shipped_specs() + test_specs()
+def spec_mutants(seed: int, count: int, corpus: list[tuple[str, str]]) -> Iterator[tuple[random.Random, str, bytes]]:
+    """``count`` mutants of ``corpus``, each written into a directory of the corpus's files:
+    (the random source, the spec to compile, the mutant).  A mutant of a module is compiled
+    through a spec that uses it, and the module is put back before the next."""
     texts = [t for _, t in corpus]
     rng = random.Random(seed)
     with tempfile.TemporaryDirectory(prefix="scarab-fuzz-") as d:
@@ -353,11 +353,18 @@ def fuzz_specs(seed: int, count: int, tally: Tally, corpus: list[tuple[str, str]
                 with open(path, "w", encoding="utf-8") as fh:
                     fh.write(rng.choice(users[name]))
             try:
-                _one_spec(path, data, rng, tally, run)
+                yield rng, path, data
             finally:
                 if name in files:  # the module as it was, for the mutants after this one
                     with open(os.path.join(d, name), "w", encoding="utf-8") as fh:
                         fh.write(files[name])
+
+
+def fuzz_specs(seed: int, count: int, tally: Tally, corpus: list[tuple[str, str]] | None = None,
+               run: bool = True) -> None:
+    """``count`` mutants of the corpus through the compiler (and, when they compile, a short run)."""
+    for rng, path, data in spec_mutants(seed, count, corpus or shipped_specs() + test_specs()):
+        _one_spec(path, data, rng, tally, run)
 
 
 def _one_spec(path: str, data: bytes, rng: random.Random, tally: Tally, run: bool) -> None:
@@ -502,7 +509,6 @@ def plan_maker(tally: Tally):
 
     def make(d: str):
         def read(path: str) -> str:
-            data = open(path, "rb").read()
             try:
                 p = read_plan(path)
                 if rng.random() < 0.5:
