@@ -6,15 +6,19 @@ character.  Nothing is resolved yet: names are still text.
 """
 from __future__ import annotations
 
+import math
+import re
 from dataclasses import dataclass, field
 from typing import Any
 
 from pydantic import ValidationError
 
+from .. import limits
 from ..dsl import ast as A
 from ..dsl.parser import ParseError, parse_expr
 from ..forms import EXPRESSION, OUTPUT, WRITTEN
 from ..forms.base import Duration
+from ..runtime.typecheck import short
 from .diagnostics import Diagnostic, SourceCache, Span, SpecError, did_you_mean
 from .loader import Document, Path
 from .schema import FORMS, InputDecl, SpecModel, UseEntry, parse_duration
@@ -69,6 +73,15 @@ class ModuleDef:
     functions: dict[str, tuple[A.Node, Span]] = field(default_factory=dict)
     signals: dict[str, SignalDef] = field(default_factory=dict)
     outputs: dict[str, SignalDef] = field(default_factory=dict)
+    tokens: int = 0  # how many tokens its expressions have (limits.TOKENS)
+
+
+_PLAIN = 10 ** 18  # an Int of fewer digits goes through literal(), a longer one through the parser (its limit)
+#: what the expression grammar reads as one token, near enough to count them
+_TOKEN = re.compile(r'[A-Za-z0-9_.]+|"(?:[^"\\\n]|\\.)*"|\S')
+
+
+_FIELD_NAME = re.compile(r"[a-z_][A-Za-z0-9_]*")
 
 
 def _relocate(node: A.Node, doc: Document, at: Path) -> A.Node:
@@ -104,25 +117,39 @@ def _patterns(n: A.Node):
 class Frontend:
     """Builds a ModuleDef from a Document, collecting every diagnostic it can."""
 
-    def __init__(self, doc: Document, sources: SourceCache):
+    def __init__(self, doc: Document, sources: SourceCache, tokens: int = limits.TOKENS):
         self.doc, self.sources = doc, sources
         self.errors: list[Diagnostic] = []
+        self.tokens_left = tokens  # of limits.TOKENS, what the spec's other files left
+        self.tokens = 0
 
     def error(self, message: str, at: Path | Span | None, hint: str | None = None) -> None:
         span = at if isinstance(at, Span) or at is None else self.doc.span(at)
         self.errors.append(Diagnostic("error", message, span, hint))
 
     # ---- expressions ------------------------------------------------------
-    def expr(self, value: Any, at: Path) -> A.Node | None:
-        """Parse the YAML value at ``at`` as an expression (mappings are records)."""
+    def expr(self, value: Any, at: Path, depth: int = 0) -> A.Node | None:
+        """Parse the YAML value at ``at`` as an expression (mappings are records).
+
+        ``depth`` is how many YAML mappings and lists around it are part of the
+        expression: they count towards ``limits.EXPR_DEPTH``.
+        """
         span = self.doc.span(at)
         if value is None:
             self.error("missing expression", at, "write a value or an expression after the colon")
             return None
+        if isinstance(value, (dict, list)) and depth >= limits.EXPR_DEPTH:
+            self.error(f"this expression nests more than {limits.EXPR_DEPTH} levels deep", at,
+                       "name parts of it as signals or params")
+            return None
         if isinstance(value, dict):
             fields = []
             for k, v in value.items():
-                sub = self.expr(v, at + (k,))
+                if not _FIELD_NAME.fullmatch(str(k)):
+                    self.error(f"{short(k)} is not a field name", self.doc.spans.get(at + (k, "<key>")) or span,
+                               "field names start with a lower-case letter, then letters, digits and _")
+                    return None
+                sub = self.expr(v, at + (k,), depth + 1)
                 if sub is None:
                     return None
                 fields.append((str(k), sub))
@@ -130,28 +157,59 @@ class Frontend:
         elif isinstance(value, list):
             items = []
             for i, v in enumerate(value):
-                sub = self.expr(v, at + (i,))
+                sub = self.expr(v, at + (i,), depth + 1)
                 if sub is None:
                     return None
                 items.append(sub)
             node = A.ListExpr(items)
         else:
-            if isinstance(value, bool):
-                text = "True" if value else "False"
-            elif isinstance(value, (int, float)):
-                text = repr(value)
-            else:
-                text = str(value)
+            if isinstance(value, float) and not math.isfinite(value):
+                self.error("a Float in a spec must be a finite number, at most about 1.8e308", at,
+                           "infinity and NaN can be computed (exp(1000.0)), not written")
+                return None
+            if isinstance(value, (bool, float)) or isinstance(value, int) and -_PLAIN < value < _PLAIN:
+                return self.literal(value, at)  # what parsing its text would give, without the parser
+            text = str(value)
+            self.count_tokens(text, at)
             try:
-                return _relocate(parse_expr(text), self.doc, at)
+                return _relocate(parse_expr(text, limits.EXPR_DEPTH - depth), self.doc, at)
             except ParseError as exc:
                 pos = self.doc.scalars.get(at)
                 line, col = pos.at(exc.line, exc.col) if pos else (span.line, span.col)
-                self.error(f"syntax error: {exc.message}", Span(self.doc.path, line, col), exc.hint)
+                self.error(("syntax error: " if exc.syntax else "") + exc.message, Span(self.doc.path, line, col),
+                           exc.hint)
                 return None
         node.file = self.doc.path
         node.line, node.col, node.end_line, node.end_col = span.line, span.col, span.end_line or span.line, span.end_col or span.col
         return node
+
+    def literal(self, value: bool | int | float, at: Path) -> A.Node:
+        """A number or a bool YAML read, as the AST its text parses to (``-2`` is a minus of ``2``)."""
+        pos = self.doc.scalars.get(at)
+        span = self.doc.span(at)
+        here = (lambda c: pos.at(1, c)) if pos is not None else (lambda c: (span.line, span.col + c - 1))
+        text = repr(value)
+        node: A.Node = A.Lit(abs(value) if text.startswith("-") else value)
+        node.line, node.col = here(2 if text.startswith("-") else 1)
+        node.end_line, node.end_col = here(len(text) + 1)
+        if text.startswith("-"):
+            node = A.UnOp("-", node)
+            node.line, node.col = here(1)
+            node.end_line, node.end_col = here(len(text) + 1)
+        for n in A.walk(node):
+            n.file = self.doc.path
+        self.count_tokens(text, at)
+        return node
+
+    def count_tokens(self, text: str, at: Path) -> None:
+        """Count an expression's tokens; past ``limits.TOKENS`` for the spec, stop reading it."""
+        n = len(_TOKEN.findall(text))
+        self.tokens += n
+        self.tokens_left -= n
+        if self.tokens_left < 0:
+            self.error(f"a spec and its modules may have at most {limits.TOKENS:,} tokens in their expressions",
+                       at, "docs/limits.md lists Scarab's limits")
+            raise SpecError(self.errors, self.sources)
 
     def ref(self, value: Any, at: Path) -> tuple[str, Span] | None:
         """A signal name written where a form expects one."""
@@ -162,7 +220,7 @@ class Frontend:
                 line, col = pos.at(1, 1)
                 span = Span(self.doc.path, line, col, line, col + len(value))
             return value, span
-        self.error(f"expected the name of a signal, found {value!r}", at,
+        self.error(f"expected the name of a signal, found {short(value)}", at,
                    "define the expression as a signal of its own and name it here")
         return None
 
@@ -235,6 +293,7 @@ class Frontend:
         spec = self.validate(SpecModel, data, ())
         if spec is None:
             raise SpecError(self.errors, self.sources)
+        self._count(spec)
         mod = ModuleDef(self.doc.path, spec.name, spec.description)
         self._uses(spec, mod)
         self._robots(spec, mod)
@@ -264,6 +323,18 @@ class Frontend:
         if self.errors:
             raise SpecError(self.errors, self.sources)
         return mod
+
+    def _count(self, spec: SpecModel) -> None:
+        """Refuse a file defining more than ``limits.DEFINITIONS`` names before parsing any of them."""
+        n = 0
+        for part in ("params", "inputs", "functions", "signals", "outputs"):
+            for name in getattr(spec, part):
+                n += 1
+                if n > limits.DEFINITIONS:
+                    self.error(f"a spec and its modules may define at most {limits.DEFINITIONS:,} signals, inputs, "
+                               "outputs, params and functions (each use of a module counts one more)",
+                               self._key((part, name)), "docs/limits.md lists Scarab's limits")
+                    raise SpecError(self.errors, self.sources)
 
     def _key(self, at: Path) -> Span:
         return self.doc.spans.get(at + ("<key>",)) or self.doc.span(at)
@@ -353,16 +424,20 @@ class Frontend:
         """Seconds for a duration field; None (and an error) when it is not a positive duration in its bounds."""
         seconds = parse_duration(value[f.name])
         if seconds is None or seconds <= 0:
-            self.error(f"'{f.name}' must be a positive duration like 100ms, 3s or 2min, not {value[f.name]!r}",
+            self.error(f"'{f.name}' must be a positive duration like 100ms, 3s or 2min, not {short(value[f.name])}",
                        at + (f.name,))
             return None
         if not f.least <= seconds <= f.most:
-            self.error(f"'{f.name}' must be from {f.least:g} to {f.most:g} seconds, not {value[f.name]!r}",
+            self.error(f"'{f.name}' must be from {f.least:g} to {f.most:g} seconds, not {short(value[f.name])}",
                        at + (f.name,))
             return None
         return seconds
 
 
-def build_module(doc: Document, sources: SourceCache) -> ModuleDef:
-    """Validate and parse one spec Document; raise SpecError with every problem found."""
-    return Frontend(doc, sources).build()
+def build_module(doc: Document, sources: SourceCache, tokens: int = limits.TOKENS) -> ModuleDef:
+    """Validate and parse one spec Document whose expressions may have ``tokens`` tokens;
+    raise SpecError with every problem found."""
+    front = Frontend(doc, sources, tokens)
+    mod = front.build()
+    mod.tokens = front.tokens
+    return mod

@@ -26,13 +26,18 @@ from .check import PlanError
 from .expr import ExprWriter, Writer, count_reads, may_raise, nodes_read
 
 
+def _bits(m: int) -> str:
+    """A mask as Python text: in hex past 64 bits (a long decimal takes quadratic time to read and write)."""
+    return str(m) if m < 1 << 64 else hex(m)
+
+
 def fires(m: "bool | int") -> str:
     """Python for "fired" given a firing mask."""
     if m is True:
         return "True"
     if m & (m - 1) == 0:  # one bit
-        return f"not bad & {m}"
-    return f"bad & {m} != {m}"
+        return f"not bad & {_bits(m)}"
+    return f"bad & {_bits(m)} != {_bits(m)}"
 
 
 @contextmanager
@@ -102,7 +107,8 @@ class NodeCode:
         """Write ``def name(x3, x5): return e`` in checked form, over the nodes ``e`` reads; return them.
 
         The function reads no state: its arguments are the values of those nodes, in
-        the order returned (an ``async`` computation runs it off the tick).
+        the order returned (an ``async`` computation runs it off the tick).  It has the
+        work of a tick of its own (``limits.TICK_WORK``), whatever the tick before it did.
         """
         reads = nodes_read(e)
         loc, self.E.loc = self.E.loc, {k: f"x{k}" for k in reads}
@@ -111,6 +117,8 @@ class NodeCode:
         finally:
             self.E.loc = loc
         self(f"def {name}({', '.join(f'x{k}' for k in reads)}):")
+        if self.E.work:
+            self(f"    {self.E.rt('tick')}()")
         self(f"    return {body}")
         return reads
 
@@ -134,7 +142,7 @@ class EventCode(NodeCode):
         super().__init__(w, E, n)
         self.v = f"v{self.j}"
         self.reload = f"{self.v} = {self.V}"
-        self.miss = ([f"bad |= {own}"] if own else []) + [self.reload]
+        self.miss = ([f"bad |= {_bits(own)}"] if own else []) + [self.reload]
         self.risky = risky  # some expression of the node can fail
         self._fire, self._explain = fire, explain
 
@@ -204,7 +212,7 @@ def write_init(w: Writer, E: ExprWriter, nodes: list[dict], only: "set[int] | No
     E.fast, E.loc = False, {}
     w(f"def {fname}(now):")
     w.depth += 1
-    w("pass")
+    w(f"{E.rt('tick')}()" if E.work else "pass")
     for n in nodes:
         if only is not None and n["id"] not in only:
             continue
@@ -284,6 +292,8 @@ def write_event(w: Writer, E: ExprWriter, nodes: list[dict], src: int | None, re
         raise PlanError(f"invalid plan: node {src} is not an event source")
     w(f"def {fname}(v{src}, now):" if source is not None and source.source == "input" else f"def {fname}(now):")
     w.depth += 1
+    if E.work:
+        w(f"{E.rt('tick')}()")  # a new tick: the built-ins' work is counted from here
     E.loc = {}
     saved, w.lines = w.lines, []  # the nodes' code: ``bad = 0`` goes before it when a bit is used
     if source is not None:
