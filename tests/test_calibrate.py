@@ -122,7 +122,7 @@ def test_a_sensor_that_saw_nothing_is_named_in_the_report():
      "error: no such spec: nope.yaml\n"
      "  hint: run from Scarab's directory (it has specs/ir_calibration.yaml), or give --spec PATH\n"),
     (["--sim", "worlds/calibration.yaml", "--axle", "0"], 2,
-     "error: option --axle: must be > 0, got 0\n  hint: robot options are listed in docs/khepera.md "
+     "error: option --axle: must be > 0, got 0\n  hint: scarab run --help lists the robot options "
      "(scarab run SPEC --serial PORT, --tcpip HOST:PORT, ...)\n"),
 ])
 def test_bad_input_is_a_message_not_a_traceback(args, code, message):
