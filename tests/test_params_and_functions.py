@@ -38,3 +38,18 @@ def test_a_param_that_reaches_itself_through_a_function_is_a_cycle(spec_file):
         "   |      ^\n"
         "  note: 'p' reads 'p' at spec.yaml:5:6\n"
         "  hint: give one of them a value that does not mention the others")
+
+
+def test_a_function_reading_several_fields_of_a_record_argument_types_on_a_list_of_records(run_spec):
+    # the row of the argument's record is bound by its first field read; unifying it later
+    # with the closed record of the list once crashed the compiler (a row bound to a record)
+    outputs, _ = run_spec("""
+        name: rows
+        inputs:
+          rs: "List {kind: Tag, a: Float, b: Float}"
+        functions:
+          f: \\c -> if c.kind == Lin then c.a else c.b
+        outputs:
+          o: map(\\c -> f(c), rs)
+    """, [(1.0, "rs", [{"kind": "Lin", "a": 1.0, "b": 2.0}, {"kind": "Exp", "a": 3.0, "b": 4.0}])])
+    assert outputs[-1] == (1.0, "o", [1.0, 4.0])

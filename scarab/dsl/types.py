@@ -160,6 +160,8 @@ def unify(a: Type, b: Type) -> None:
 
 
 def _unify_records(x: TRecord, y: TRecord, a: Type, b: Type) -> None:
+    # a row may have been bound already (to a record, or to another row): unify the flattened records
+    x, y = TRecord(*record_fields(x)), TRecord(*record_fields(y))
     for name in sorted(x.fields.keys() & y.fields.keys()):  # sorted: the same message in every process
         try:
             unify(x.fields[name], y.fields[name])

@@ -47,6 +47,9 @@ CONSTANTS: dict[str, Constant] = {c.name: c for c in (
     Constant("ir_sensors", "List {position: Float, direction: Float}",
              "per IR sensor, its angle around the body (gamma) and the direction it faces (delta), "
              "in radians counter-clockwise from the robot's nose"),
+    Constant("saved_map", "List (Float, Float)",
+             "the obstacle points of the map file (`--map FILE`, `--mapro FILE`), map frame, mm; "
+             "empty without one"),
 )}
 
 #: a fit's kind as the profile writes it -> its tag in ``ir_calibration``
@@ -55,11 +58,13 @@ FIT_TAGS = {"lin": "Lin", "exp": "Exp"}
 
 def values(model: RobotModel, axle_mm: float | None = None, mm_per_pulse: float | None = None,
            max_speed: int | None = None, ir_max_dist: float | None = None,
-           ir_fits: Sequence[tuple[str, float, float]] | None = None) -> dict[str, Any]:
+           ir_fits: Sequence[tuple[str, float, float]] | None = None,
+           saved_map: Sequence[tuple[float, float]] = ()) -> dict[str, Any]:
     """Every constant's value: the model's figures, with those a profile and the options set.
 
     Args:
         ir_fits: per sensor, ``(kind, a, b)`` with kind ``lin`` or ``exp``.
+        saved_map: the map file's points (read by the caller: this layer reads no files).
     """
     cal = model.ir_calibration
     fits = ir_fits if ir_fits is not None else [(cal.kind, cal.a, cal.b)] * model.sensors
@@ -73,6 +78,7 @@ def values(model: RobotModel, axle_mm: float | None = None, mm_per_pulse: float 
         "ir_calibration": [{"kind": FIT_TAGS[k], "a": float(a), "b": float(b)} for k, a, b in fits],
         "ir_sensors": [{"position": math.radians(g), "direction": math.radians(d)}
                        for g, d in zip(model.ir_positions_deg, model.ir_directions_deg)],
+        "saved_map": [(float(x), float(y)) for x, y in saved_map],
     }
 
 
