@@ -15,6 +15,7 @@ from typing import Any
 
 from ..runtime.clock import VirtualClock
 from ..runtime.engine import Engine
+from ..runtime.executor import executor_for
 from ..runtime.program import Program
 from ..runtime.record import ScriptedSource, make_header, open_recorder
 from ..runtime.watch import Watched, known_signals
@@ -88,7 +89,18 @@ def _report(checks: list[Check], view: RunView, recorder):
     return report
 
 
-def _open_log(path: str, case: Case, plan: dict, sources, names, signals):
+def sim_constants(plan: dict) -> dict[str, dict[str, Any]]:
+    """Every robot's constants from the simulator's own profile, ``sim``, as ``scarab run --sim`` gives them."""
+    from ..khepera.config import robot_constants
+    from ..khepera.options import robot_configs_from_args
+
+    profiles = plan.get("robot_profiles", {})
+    robots = {(r or None): profiles.get(r) for r in plan.get("robots", [])} or {None: profiles.get("")}
+    configs = robot_configs_from_args([], robots, links=False, default_profile="sim")
+    return {("" if n is None else n): robot_constants(cfg) for n, cfg in configs.items()}
+
+
+def _open_log(path: str, case: Case, plan: dict, sources, names, signals, constants):
     """The recording of a run, as ``scarab run --record`` writes it (docs/logs.md)."""
     truth = None
     world = None
@@ -96,7 +108,7 @@ def _open_log(path: str, case: Case, plan: dict, sources, names, signals):
         truth = SimTruth(sources[0], names)
         world = log_world(case.world, case.world_file, sources[0].sim.seed)
     header = make_header(plan, case.params, world=world, truth_robots=truth.robots if truth else (),
-                         signals=signals)
+                         signals=signals, constants=constants)
     return open_recorder(path, header, truth)
 
 
@@ -125,7 +137,8 @@ def run_case(case: Case, log: str | None = None) -> Result:
     """
     started = time.perf_counter()
     plan, names = case.plan, robot_names(case.plan)
-    program = Program(plan)
+    # in a world, the robots' figures are the simulator's (its IR fit), as in `scarab run --sim`
+    program = Program(plan, constants=sim_constants(plan) if case.world is not None else None)
     sources: list = []
     sim = None
     if case.world is not None:
@@ -139,14 +152,17 @@ def run_case(case: Case, log: str | None = None) -> Result:
     recorder = None
     if log is not None:
         watched = list(dict.fromkeys(known_signals(plan) + watched))
-        recorder = _open_log(log, case, plan, sources, names, watched)
+        recorder = _open_log(log, case, plan, sources, names, watched, program.constants)
     hook = _refresh_hook(checks, view, recorder)
     if sources and hook is not None:
         sources[0].on_refresh = hook
     runs = Watched(program, watched, _report(checks, view, recorder)) if watched else program
     warnings: list[str] = []
     scripted = [ScriptedSource(case.inputs, "scenario", program.inputs)] if case.inputs else []
-    engine = Engine(runs, sources + scripted, VirtualClock(), [recorder.output] if recorder else [], recorder,
+    clock = VirtualClock()
+    if program.asyncs:  # their results come in as events, at the modelled time (docs/semantics.md)
+        scripted.append(executor_for(program, clock))
+    engine = Engine(runs, sources + scripted, clock, [recorder.output] if recorder else [], recorder,
                     on_warning=lambda s, m: warnings.append(f"{s}: {m}"))
     program.on_fault = engine.fault
     try:
