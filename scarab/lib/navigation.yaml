@@ -11,7 +11,7 @@ params:
   update_interval: 1.0   # s: the mesh is looked at, and the path replanned if it changed, this often
   perfect: 0.15          # rad: a heading error below this drives straight on
   decent: 0.6            # rad: below this it turns while driving, above it spins
-  arrive: 30.0           # mm: this near the target counts as arrived
+  arrive: 15.0           # mm: this near the target counts as arrived
   nav_speed: 3           # speed units (8 mm/s each)
   stop_while_planning: False   # the report's workaround (4.3.3): stand still while a path is computed
 signals:
@@ -51,15 +51,20 @@ signals:
   waypoint:
     lift: let (x, y, _) = position in next_target(mesh, path, (x, y))
     doc: the centre of the path's square after the one nearest the robot (report 4.3.1)
+  aim:
+    lift: |
+      let (x, y, _) = position, (tx, ty) = with_default((x, y), target)
+      in if is_just(waypoint) and hypot(tx - x, ty - y) < 2.0 * fineness then target else waypoint
+    doc: where to head now, the target itself once it is nearer than two squares
   arrived: |
     let (x, y, _) = position, (tx, ty) = with_default((x, y), target)
     in is_just(target) and hypot(tx - x, ty - y) <= arrive
   action:
     lift: |
       let (x, y, a) = position,
-          (wx, wy) = with_default((x, y), waypoint),
+          (wx, wy) = with_default((x, y), aim),
           e = wrap_angle(atan2(wy - y, wx - x) - a)
-      in if arrived or not is_just(waypoint) or (stop_while_planning and planning) then Stop
+      in if arrived or not is_just(aim) or (stop_while_planning and planning) then Stop
          else if abs(e) < perfect then Forward
          else if abs(e) < decent then (if e > 0 then ForwardLeft else ForwardRight)
          else if e > 0 then SpinLeft else SpinRight
