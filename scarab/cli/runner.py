@@ -196,6 +196,14 @@ def make_dashboard(program, plan: dict, opts: RunOptions):
     return dash
 
 
+def _fan_out(watchers: dict[str, list]):
+    """One ``Watched`` report that calls each of a signal's watchers."""
+    def report(t: float, name: str, value: Any) -> None:
+        for watcher in watchers[name]:
+            watcher(t, name, value)
+    return report
+
+
 def run_spec(opts: RunOptions) -> int:
     from ..runtime.engine import Engine
     from ..runtime.program import Program
@@ -207,11 +215,12 @@ def run_spec(opts: RunOptions) -> int:
     printer = printer_for(opts)
     plan, files = load_plan(opts.spec, opts.params, cache=opts.cache)
     faults = _FaultReporter()
-    links, constants = [], None  # without options or --sim, the robot model's constants
+    links, constants, map_file = [], None, None  # without options or --sim, the robot model's constants
     if opts.robot_args or opts.sim:
         from .robotrun import robot_setup
 
-        links, constants = robot_setup(opts.robot_args, plan, sim=bool(opts.sim), scripted=bool(opts.inputs))
+        links, constants, map_file = robot_setup(opts.robot_args, plan, sim=bool(opts.sim),
+                                                 scripted=bool(opts.inputs))
     program = Program(plan, constants=constants)
     sources = []
     sim_handle = None
@@ -240,7 +249,15 @@ def run_spec(opts: RunOptions) -> int:
     # every constant of the run (a reloaded plan may read others), else the model's it reads
     recorder, signals = _recorder(opts, plan, sim_handle, constants or program.constants) if opts.record else (None, [])
     sinks = [printer] + ([recorder.output] if recorder else [])
-    runs = Watched(program, signals, recorder.signal) if signals else program
+    watchers: dict[str, list] = {name: [recorder.signal] for name in signals}
+    if map_file is not None:  # --map: the obstacles are saved as they change
+        from ..runtime.mapfile import MapSaver
+        from ..runtime.watch import find_signal
+
+        saver = MapSaver(map_file, find_signal(plan, "obstacles"))
+        sources.append(saver)
+        watchers.setdefault(saver.signal, []).append(saver.changed)
+    runs = Watched(program, list(watchers), _fan_out(watchers)) if watchers else program
     engine = Engine(runs, sources, clock, sinks, recorder, on_warning=lambda s, m: _err(f"warning: {s}: {m}"))
     program.on_fault = lambda f: (faults(f), engine.fault(f))
     if opts.dashboard:

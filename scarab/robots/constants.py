@@ -40,7 +40,7 @@ CONSTANTS: dict[str, Constant] = {c.name: c for c in (
     Constant("robot_radius", "Float", "mm from the robot's centre to its edge"),
     Constant("ir_max_dist", "Float",
              "mm up to which an IR distance is trusted (`--ir-max-accurate-dist`); a sensor whose "
-             "computed distance is beyond it sees nothing"),
+             "computed distance is at or beyond it sees nothing"),
     Constant("ir_calibration", "List {kind: Tag, a: Float, b: Float}",
              "per IR sensor, its reading -> distance fit: `Lin` d = a + b r, `Exp` d = a e^(b r) "
              "(`--ir-lin-a`, `--ir-N-exp-b`...; `--ir-3-lin-a 100 --ir-3-lin-b 0` disables sensor 3)"),
@@ -78,7 +78,7 @@ def values(model: RobotModel, axle_mm: float | None = None, mm_per_pulse: float 
         "ir_calibration": [{"kind": FIT_TAGS[k], "a": float(a), "b": float(b)} for k, a, b in fits],
         "ir_sensors": [{"position": math.radians(g), "direction": math.radians(d)}
                        for g, d in zip(model.ir_positions_deg, model.ir_directions_deg)],
-        "saved_map": [(float(x), float(y)) for x, y in saved_map],
+        "saved_map": [[float(x), float(y)] for x, y in saved_map],  # as JSON writes a tuple
     }
 
 
