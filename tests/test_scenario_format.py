@@ -21,7 +21,7 @@ CASES = [
      "5:5", "unknown field 'contact' in expect[0]: did you mean 'contacts'?"),
     (HEAD + "duration: 30\nexpect:\n  - {contacts: {max: 0}, distance: {min: 3}}\n",
      "5:5", "expect[0]: an assertion needs exactly one of contacts, contact_time, distance, reach, near, signal, "
-            "walls_mapped, runtime_errors (got contacts, distance)"),
+            "walls_mapped, wall_gaps, runtime_errors (got contacts, distance)"),
     (HEAD + "duration: 30 minutes\nexpect:\n  - contacts: {max: 0}\n",
      "3:11", "duration: '30 minutes' is not a duration: write seconds (600) or 600s, 10min, 500ms"),
     (HEAD + "duration: 30\nexpect:\n  - contacts: {}\n",

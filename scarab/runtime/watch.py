@@ -30,10 +30,20 @@ def find_signal(plan: dict, name: str) -> str | None:
     return next((n for n in names if n.endswith("." + name)), None)
 
 
+def accumulates(plan: dict, name: str) -> bool:
+    """Whether signal ``name`` is a ``Points`` value: every point so far, longer at each change.
+
+    A log that wrote it at each change would grow as the square of the run (an explorer's
+    5 minutes: 600 MB); its replay computes it again from the inputs instead.
+    """
+    return any(n["name"] == name and n.get("type") == "Points" for n in plan["nodes"])
+
+
 def known_signals(plan: dict) -> list[str]:
-    """The well-known signals (``KNOWN_SIGNALS``) this plan has, by their names in the plan."""
+    """The well-known signals (``KNOWN_SIGNALS``) this plan has, by their names in the plan,
+    but not those that accumulate (``accumulates``): a log's default signals."""
     found = (find_signal(plan, k) for k in KNOWN_SIGNALS)
-    return [n for n in found if n is not None]
+    return [n for n in found if n is not None and not accumulates(plan, n)]
 
 
 class Watched:
@@ -123,4 +133,4 @@ class Watched:
         return out
 
 
-__all__ = ["KNOWN_SIGNALS", "Watched", "find_signal", "known_signals", "signal_names"]
+__all__ = ["KNOWN_SIGNALS", "Watched", "accumulates", "find_signal", "known_signals", "signal_names"]

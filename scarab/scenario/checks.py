@@ -12,7 +12,7 @@ from typing import Any, Callable
 
 from ..runtime.values import Just, to_json
 from .format import Bounds, Instant
-from .walls import mapped_share, to_world
+from .walls import mapped_share, to_world, wall_gaps
 
 
 @dataclass
@@ -329,5 +329,18 @@ class WallsMapped(Check):
                        {self.key: share})
 
 
+class WallGaps(WallsMapped):
+    """The holes in the final ``obstacles`` value along the walls it mapped (``walls.py`` defines them)."""
+
+    def finish(self, view: RunView) -> Outcome:
+        b = self.body
+        gaps = wall_gaps(view.world, to_world(list(self.value), view.starts[self.robot]), b.within, b.spacing,
+                         b.min_length)
+        return Outcome(self.key, len(gaps) <= b.max, len(gaps),
+                       f"wall gaps {len(gaps)} ({_num(sum(gaps))} mm unmapped between mapped pieces, gaps of "
+                       f"{_num(b.min_length)} mm or more; at most {b.max})",
+                       {self.key: len(gaps), self.key + "_mm": sum(gaps)})
+
+
 __all__ = ["Check", "Moment", "Near", "Outcome", "Reach", "RunView", "RuntimeErrors", "SignalTest", "TRUTH",
-           "TruthBounds", "WallsMapped", "label", "project"]
+           "TruthBounds", "WallGaps", "WallsMapped", "label", "project"]

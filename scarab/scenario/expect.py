@@ -12,7 +12,7 @@ from ..compiler.diagnostics import did_you_mean
 from ..runtime.typecheck import EventsError, check_value, parse
 from ..runtime.values import to_json
 from ..runtime.watch import find_signal, signal_names
-from .checks import (TRUTH, Check, Moment, Near, Reach, RuntimeErrors, SignalTest, TruthBounds, WallsMapped,
+from .checks import (TRUTH, Check, Moment, Near, Reach, RuntimeErrors, SignalTest, TruthBounds, WallGaps, WallsMapped,
                      label)
 from .format import Bounds, Expect
 
@@ -155,15 +155,15 @@ def build_checks(expect: Sequence[Expect], plan: dict, has_world: bool, locate: 
             else:
                 want = _expected(getattr(body, test), t, s_at + (test,), label(body.name, path), locate)
             checks.append(SignalTest(key, name, path, test, want))
-        else:  # walls_mapped
-            w_at = at + ("walls_mapped",)
+        else:  # walls_mapped, wall_gaps
+            w_at = at + (kind,)
             name, type_text = _signal(plan, body.signal, w_at + ("signal",) if "signal" in body.model_fields_set
                                       else w_at, locate)
             t = parse(type_text)
             if t != ("Points",) and t != ("List", ("tuple", (("Float",), ("Float",)))):
-                raise locate(w_at, f"walls_mapped reads obstacle points: '{name}' is a {type_text}, "
+                raise locate(w_at, f"{kind} reads obstacle points: '{name}' is a {type_text}, "
                                    "not a List (Float, Float) or Points")
-            checks.append(WallsMapped(key, robot, name, body))
+            checks.append((WallsMapped if kind == "walls_mapped" else WallGaps)(key, robot, name, body))
     if not any(e.kind == "runtime_errors" for e in expect):
         checks.append(RuntimeErrors("runtime_errors", Bounds(max=0), implicit=True))
     return checks

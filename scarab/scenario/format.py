@@ -153,8 +153,19 @@ class WallsMapped(_Strict):
     signal: str = "obstacles"
 
 
+class WallGaps(_Strict):
+    """How many holes the controller's map has along the walls it mapped (``walls.py``)."""
+
+    max: int = Field(ge=0)
+    min_length: float = Field(50.0, gt=0)
+    within: float = Field(20.0, gt=0)
+    spacing: float = Field(5.0, gt=0)
+    signal: str = "obstacles"
+
+
 #: the assertion kinds, in the order docs/scenarios.md lists them
-KINDS = ("contacts", "contact_time", "distance", "reach", "near", "signal", "walls_mapped", "runtime_errors")
+KINDS = ("contacts", "contact_time", "distance", "reach", "near", "signal", "walls_mapped", "wall_gaps",
+         "runtime_errors")
 
 
 class Expect(_Strict):
@@ -167,6 +178,7 @@ class Expect(_Strict):
     near: Optional[Near] = None
     signal: Optional[SignalCheck] = None
     walls_mapped: Optional[WallsMapped] = None
+    wall_gaps: Optional[WallGaps] = None
     runtime_errors: Optional[Bounds] = None
     robot: Optional[str] = None
 
@@ -338,5 +350,5 @@ def load_scenario(path: str | Path) -> Scenario:
 
 
 __all__ = ["Bounds", "Expect", "FieldPath", "InputEvent", "Instant", "KINDS", "Near", "Reach", "SIGNAL_TESTS",
-           "Scenario", "ScenarioError", "SignalCheck", "StartPose", "WallsMapped", "load_scenario",
+           "Scenario", "ScenarioError", "SignalCheck", "StartPose", "WallGaps", "WallsMapped", "load_scenario",
            "parse_scenario", "scenario_from"]

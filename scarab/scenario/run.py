@@ -17,7 +17,7 @@ from ..runtime.clock import VirtualClock
 from ..runtime.engine import Engine
 from ..runtime.program import Program
 from ..runtime.record import ScriptedSource, make_header, open_recorder
-from ..runtime.watch import Watched, known_signals
+from ..runtime.watch import Watched, accumulates, known_signals
 from ..sim import make_sim_sources
 from ..sim.truth import SimTruth, log_world
 from .case import Case
@@ -73,8 +73,9 @@ def _refresh_hook(checks: list[Check], view: RunView, recorder):
     return on_refresh if watching or recorder is not None else None
 
 
-def _report(checks: list[Check], view: RunView, recorder):
-    """What ``Watched`` calls with each new value: the checks watching it, then the log."""
+def _report(checks: list[Check], view: RunView, recorder, recorded: list[str]):
+    """What ``Watched`` calls with each new value: the checks watching it, then the log (``recorded``)."""
+    recorded = set(recorded)
     by_name: dict[str, list[Check]] = {}
     for c in checks:
         for name in c.signals:
@@ -83,12 +84,24 @@ def _report(checks: list[Check], view: RunView, recorder):
     def report(t: float, name: str, value: Any) -> None:
         for c in by_name.get(name, ()):
             c.on_signal(t, name, value, view)
-        if recorder is not None:
+        if recorder is not None and name in recorded:
             recorder.signal(t, name, value)
     return report
 
 
-def _open_log(path: str, case: Case, plan: dict, sources, names, signals):
+def _sim_constants(plan: dict, names: list) -> dict:
+    """The robots' constants as ``scarab run --sim`` gives them: from the simulator's own profile,
+    ``sim`` (its IR fit is the simulator's response), or the profile the spec names."""
+    from ..khepera.config import robot_constants
+    from ..khepera.options import robot_configs_from_args
+
+    profiles = plan.get("robot_profiles", {})
+    robots = {n: profiles.get("" if n is None else n) for n in names}
+    configs = robot_configs_from_args([], robots, links=False, default_profile="sim")
+    return {("" if n is None else n): robot_constants(cfg) for n, cfg in configs.items()}
+
+
+def _open_log(path: str, case: Case, plan: dict, sources, names, signals, constants):
     """The recording of a run, as ``scarab run --record`` writes it (docs/logs.md)."""
     truth = None
     world = None
@@ -96,7 +109,7 @@ def _open_log(path: str, case: Case, plan: dict, sources, names, signals):
         truth = SimTruth(sources[0], names)
         world = log_world(case.world, case.world_file, sources[0].sim.seed)
     header = make_header(plan, case.params, world=world, truth_robots=truth.robots if truth else (),
-                         signals=signals)
+                         signals=signals, constants=constants)
     return open_recorder(path, header, truth)
 
 
@@ -125,7 +138,8 @@ def run_case(case: Case, log: str | None = None) -> Result:
     """
     started = time.perf_counter()
     plan, names = case.plan, robot_names(case.plan)
-    program = Program(plan)
+    constants = _sim_constants(plan, names) if case.world is not None else None
+    program = Program(plan, constants=constants)
     sources: list = []
     sim = None
     if case.world is not None:
@@ -137,13 +151,15 @@ def run_case(case: Case, log: str | None = None) -> Result:
     checks = build_checks(case.expect, plan, sim is not None, lambda loc, m: ScenarioError(m))
     watched = list(dict.fromkeys(name for c in checks for name in c.signals))
     recorder = None
+    recorded: list[str] = []
     if log is not None:
         watched = list(dict.fromkeys(known_signals(plan) + watched))
-        recorder = _open_log(log, case, plan, sources, names, watched)
+        recorded = [n for n in watched if not accumulates(plan, n)]  # replay computes those
+        recorder = _open_log(log, case, plan, sources, names, recorded, constants or program.constants)
     hook = _refresh_hook(checks, view, recorder)
     if sources and hook is not None:
         sources[0].on_refresh = hook
-    runs = Watched(program, watched, _report(checks, view, recorder)) if watched else program
+    runs = Watched(program, watched, _report(checks, view, recorder, recorded)) if watched else program
     warnings: list[str] = []
     scripted = [ScriptedSource(case.inputs, "scenario", program.inputs)] if case.inputs else []
     engine = Engine(runs, sources + scripted, VirtualClock(), [recorder.output] if recorder else [], recorder,
