@@ -7,7 +7,7 @@ description: |
 use: [infrared, navigation]
 params:
   critical_front: 20     # mm, the report's wall-following thresholds (4.2.1)
-  critical_side: 15
+  critical_side: 15      # the report's 10 let a wall's end brush the robot's left flank
   perfect_side: 20
   far_side: 40
   explore_speed: 3
@@ -23,6 +23,9 @@ signals:
          else if left_mm <= perfect_side then {left: 2 * v, right: v}
          else if left_mm <= far_side then {left: v, right: 2 * v}
          else {left: v, right: v + seek}
-    doc: wall following on the left (report 4.2.1), while there is no target
+    doc: |
+      wall following on the left (report 4.2.1), while there is no target; the nearer of
+      sensors 0 and 1 (not their average) and of 4 and 5 guard the sides, and with no wall
+      in reach it bends left to find one instead of circling the open floor
 outputs:
   motors: if is_just(target) then navigate else explore
