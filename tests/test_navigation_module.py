@@ -1,8 +1,8 @@
 """The navigation module (report 3.8, 4.3.1-4.3.2): target, mesh, path off the tick, local navigation."""
 from __future__ import annotations
 
-import dataclasses
 import os
+import textwrap
 
 import pytest
 
@@ -10,6 +10,7 @@ from scarab.compiler import compile_file
 from scarab.runtime.clock import VirtualClock
 from scarab.runtime.engine import Engine
 from scarab.runtime.executor import executor_for
+from scarab.runtime.program import Program
 from scarab.runtime.record import ScriptedSource
 from scarab.scenario import load_scenario, make_case, run_case
 
@@ -122,3 +123,20 @@ def test_the_navigator_reaches_the_target_with_the_reports_stop_while_planning_t
                      params={"stop_while_planning": "True"})
     result = run_case(case)
     assert result.passed, result.summary()
+
+
+def test_the_mesh_starts_from_the_map_file_and_the_first_plan_goes_round_its_walls(spec_file):
+    # a wall across x = 100 mm from y = -200 to 200, as a map file would give it (--map, --mapro)
+    wall = [[100.0, y * 5.0] for y in range(-40, 41)] * 4
+    plan = compile_file(spec_file(textwrap.dedent(NAV).lstrip())).ir
+    program = Program(plan, constants={"": {"saved_map": wall}})
+    clock = VirtualClock()
+    events = ticks(0, 0.5) + [(0.5, "mouse.click", (300.0, 0.0))] + ticks(0.525, 0.7)
+    engine = Engine(program, [ScriptedSource(events, "test", program.inputs), executor_for(program, clock)], clock, [])
+    engine.run(0.7)
+    mesh = program.value("mesh")
+    assert mesh.blocked(mesh.cell_of((100.0, 0.0)))
+    _, cells = program.value("path").value
+    # expect: the first plan already leaves the wall's squares out, round one of its ends
+    assert not any(mesh.blocked(c) for c in cells)
+    assert max(abs(j) for _, j in cells) * 30 > 200
