@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import os
-import textwrap
 
 import pytest
 
@@ -29,8 +28,8 @@ STILL = {"left": 0.0, "right": 0.0}
 @pytest.fixture
 def run_nav(spec_file):
     """Run spec text on scripted events with its async signals computed (on the virtual clock)."""
-    def run(text: str, events, duration: float):
-        program = compile_file(spec_file(text)).instantiate()
+    def run(text: str, events, duration: float, constants=None):
+        program = Program(compile_file(spec_file(text)).ir, constants=constants)
         clock, outputs = VirtualClock(), []
         engine = Engine(program, [ScriptedSource(events, "test", program.inputs), executor_for(program, clock)],
                         clock, [lambda t, n, v: outputs.append((round(t, 9), n, v))])
@@ -80,8 +79,8 @@ def test_local_navigation_chooses_the_action_by_the_angle(run_nav, target, actio
                                                             for t, _, v in out if 0.5 <= t < 0.6)
 
 
-@pytest.mark.parametrize("stop, during", [(False, "Forward"), (True, "Stop")])
-def test_a_replan_keeps_the_old_path_or_stops_the_robot_as_asked(run_nav, stop, during):
+@pytest.mark.parametrize("stop", [False, True])
+def test_a_replan_keeps_the_old_path_or_stops_the_robot_as_asked(run_nav, stop):
     events = (ticks(0, 0.5) + [(0.5, "mouse.click", (50.0, 0.0))] + ticks(0.525, 1.0)
               + [(1.0, "mouse.click", (50.0, 1.0))] + ticks(1.025, 1.5))
     text = NAV.replace("use: [navigation]", f"use: [{{module: navigation, params: {{stop_while_planning: {stop}}}}}]")
@@ -96,7 +95,7 @@ def test_a_replan_keeps_the_old_path_or_stops_the_robot_as_asked(run_nav, stop, 
 
 
 def test_the_path_is_replanned_when_walls_appear_at_most_once_per_interval(run_nav):
-    # a wall in front for 3 s: sensors 2 and 3 read 1000 (1 mm) at every refresh
+    # a wall at the robot's nose for 3 s: sensors 2 and 3 read 1000 at every refresh
     wall = (0, 0, 1000, 1000, 0, 0, 0, 0)
     events = ticks(0, 0.5) + [(0.5, "mouse.click", (300.0, 0.0))] + ticks(0.525, 4.0, wall)
     out, program = run_nav(NAV + "      p: planning\n", events, duration=4.0)
@@ -125,15 +124,11 @@ def test_the_navigator_reaches_the_target_with_the_reports_stop_while_planning_t
     assert result.passed, result.summary()
 
 
-def test_the_mesh_starts_from_the_map_file_and_the_first_plan_goes_round_its_walls(spec_file):
+def test_the_mesh_starts_from_the_map_file_and_the_first_plan_goes_round_its_walls(run_nav):
     # a wall across x = 100 mm from y = -200 to 200, as a map file would give it (--map, --mapro)
     wall = [[100.0, y * 5.0] for y in range(-40, 41)] * 4
-    plan = compile_file(spec_file(textwrap.dedent(NAV).lstrip())).ir
-    program = Program(plan, constants={"": {"saved_map": wall}})
-    clock = VirtualClock()
     events = ticks(0, 0.5) + [(0.5, "mouse.click", (300.0, 0.0))] + ticks(0.525, 0.7)
-    engine = Engine(program, [ScriptedSource(events, "test", program.inputs), executor_for(program, clock)], clock, [])
-    engine.run(0.7)
+    _, program = run_nav(NAV, events, duration=0.7, constants={"": {"saved_map": wall}})
     mesh = program.value("mesh")
     assert mesh.blocked(mesh.cell_of((100.0, 0.0)))
     _, cells = program.value("path").value
