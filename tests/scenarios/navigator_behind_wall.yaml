@@ -1,5 +1,5 @@
 # The report's demonstration (4.3.4): the target is just behind a wall the navigator has
-# not seen. Its first path runs straight into the wall; it replans and takes the long
+# not seen. Its first path runs straight up through it; it replans and takes the long
 # way round the maze (20 cells), still planning as it discovers each wall on the way.
 name: navigator-behind-wall
 spec: ../../specs/navigator.yaml
