@@ -1,7 +1,7 @@
 """The README's table of controllers (report 5.3): lines, CPU and memory of a 30 s run, the task done.
 
 Usage: python bench/controllers_table.py [--rounds 3] [--duration 30] [--world worlds/arena.yaml]
-                                         [--write README.md]
+                                         [--only NAME,...] [--write README.md]
 
 One row per spec in specs/ that drives a robot and is named by a scenario in
 tests/scenarios/.  Per row:
@@ -17,6 +17,7 @@ tests/scenarios/.  Per row:
   baseline: what the runtime and the link cost alone;
 - whether it accomplished its task: its scenarios, run by ``scarab.scenario``.
 
+``--only explorer,explorer2`` measures those rows (and the idle baseline) only, to print.
 ``--write README.md`` replaces the table between ``<!-- BEGIN controllers table -->``
 and ``<!-- END controllers table -->`` (atomically).
 """
@@ -141,16 +142,20 @@ def main(argv=None) -> int:
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--duration", type=float, default=30.0)
     ap.add_argument("--world", default="worlds/arena.yaml")
+    ap.add_argument("--only", metavar="NAMES", help="only these controllers (comma-separated spec names)")
     ap.add_argument("--write", metavar="README", help="replace the table in this file")
     args = ap.parse_args(argv)
+    only = set(args.only.split(",")) if args.only else None
+    if only is not None and args.write:
+        ap.error("--only measures some rows; --write replaces the whole table: give one")
     by_spec = scenarios_by_spec()
     rows, plans = [], {}
     with tempfile.TemporaryDirectory() as tmp:
         for spec in sorted(glob.glob(os.path.join(ROOT, "specs", "*.yaml"))):
             plan = compile_plan(spec)
-            if spec not in by_spec or not drives_robot(plan):
-                continue
             stem = os.path.basename(spec)[:-5]
+            if spec not in by_spec or not drives_robot(plan) or only is not None and stem not in only:
+                continue
             plans[stem] = _build(spec, tmp)
             elm, pyro = REPORT.get(stem, ("-", "-"))
             rows.append({"name": stem, "lines": loc.describe(spec), "elm": elm, "pyro": pyro,
