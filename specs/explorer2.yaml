@@ -31,4 +31,3 @@ outputs:
     else if action == VeerRight then {left: 2 * speed, right: speed}
     else if action == VeerLeft then {left: speed, right: 2 * speed}
     else {left: speed, right: speed}
-  mapped: points_count(obstacles)
