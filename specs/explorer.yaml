@@ -1,10 +1,11 @@
 name: explorer
 description: |
   Explore by following walls on the left (report 4.2.1, the first attempt): the side
-  distance is the average of sensors 0 and 1, the front one of sensors 2 and 3. Too
+  distance is the average of sensors 0 and 1, the front one the nearest of 1 to 4. Too
   near the front or the side: spin right; nearer than perfect: veer right; farther
-  (but not far): veer left; no wall: forward. (The report names the veers the other
-  way round: Forward Left is the one with the faster left wheel, which turns right.)
+  (but not far): veer left; no wall: forward (the veers: docs/sources.md, correction 6).
+  Past the end of a wall sensor 1 reads far, the average too, and it veers into the
+  end that sensor 0 still sees (report figure 4.3): explorer2 does not.
 use: [odometry, infrared, map]
 params:
   critical_front: 20.0   # mm, the report's thresholds
