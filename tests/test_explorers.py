@@ -62,3 +62,25 @@ def test_wall_gaps_are_holes_between_mapped_pieces_of_one_outline():
     assert sorted(gaps[:2]) == [40.0, 300.0] and gaps[2:] == [80.0]
     assert sorted(wall_gaps(world, bottom + segment, within=2.0, spacing=10.0, min_length=50.0)) == [80.0, 300.0]
     assert wall_gaps(world, [], within=2.0, spacing=10.0, min_length=20.0) == []  # nothing followed: no gap
+
+
+def test_a_scenario_gives_the_controller_the_simulator_profiles_constants(tmp_path):
+    # the simulator's IR fit (d = 50 - 0.05 r, up to 50 mm), as scarab run --sim gives it, not the real robot's
+    (tmp_path / "spec.yaml").write_text("name: k\nsignals:\n  fit: \"(infrared[0], ir_calibration[0].kind, "
+                                        "ir_calibration[0].a, ir_max_dist)\"\noutputs:\n  motors: '{left: 0, right: 0}'\n"
+                                        "  o: fit\n")
+    (tmp_path / "s.yaml").write_text(f"name: s\nspec: spec.yaml\nworld: {ROOT}/worlds/empty.yaml\nduration: 1\n"
+                                     "expect:\n  - signal: {name: fit, final: [0, Lin, 50.0, 50.0]}\n")
+    result = run_scenario(str(tmp_path / "s.yaml"))
+    assert result.passed, result.summary()
+
+
+def test_a_logs_default_signals_leave_out_the_accumulated_map(tmp_path):
+    from scarab.compiler import compile_file
+    from scarab.cli.runner import recorded_signals
+    from scarab.runtime.watch import known_signals
+
+    plan = compile_file(EXPLORER2).ir
+    assert known_signals(plan) == ["position", "wheels_mm_diff", "obstacle_distances", "current_obstacles"]
+    assert recorded_signals(plan, None) == known_signals(plan)
+    assert recorded_signals(plan, "obstacles") == ["obstacles"]  # asked for, it is written
