@@ -139,7 +139,6 @@ class MapSaver(Source):
     def __init__(self, path: str, signal: str, period: float = PERIOD) -> None:
         self.path, self.signal, self.period = path, signal, period
         self.name = f"map:{path}"
-        self.writes = 0  # files written, for tests and the summary
         self._bus: Bus | None = None
         self._value: Any = None
         self._due: float | None = None
@@ -180,9 +179,7 @@ class MapSaver(Source):
             write_map(self.path, self._value)
         except OSError as exc:
             if self._bus is not None:
-                self._bus.warn(self.name, f"cannot write the map: {exc}; the run goes on")
-            return
-        self.writes += 1
+                self._bus.warn(self.name, f"cannot write the map: {exc}")
 
 
 __all__ = ["MapFileError", "MapSaver", "PERIOD", "check_writable", "read_map", "write_map"]
