@@ -104,7 +104,7 @@ def collect(spec: str, params: dict[str, str], sim: str | None, seed: int | None
     if not sim and not robot_args:
         raise UsageError("scarab calibrate needs a robot or a world",
                          "give --sim worlds/calibration.yaml, or a robot (--serial PORT / --tcpip HOST:PORT)")
-    links, constants = robot_setup(robot_args, plan, sim=bool(sim), scripted=False)
+    links, constants, _ = robot_setup(robot_args, plan, sim=bool(sim), scripted=False)  # the calibrator writes no map
     sources = list(links)
     if sim:
         from .simrun import make_sim
