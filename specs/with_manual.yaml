@@ -5,7 +5,7 @@ description: |
 params:
   near: 300            # a front reading above this turns away
 use:
-  - module: controllers
+  - module: with_manual_control
     params: {speed: 3}
     inputs: {auto: wander}
 signals:

@@ -1,4 +1,4 @@
-"""The controllers module (report 4.1): manual_control from wasd, with_manual_control toggled by space."""
+"""The manual_control and with_manual_control modules (report 4.1): manual_control from wasd, with_manual_control toggled by space."""
 from __future__ import annotations
 
 import dataclasses
@@ -10,7 +10,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 MANUAL = """
     name: m
-    use: [{module: controllers, params: {speed: 2}}]
+    use: [{module: manual_control, params: {speed: 2}}]
     outputs:
       motors: manual_control
 """
@@ -18,7 +18,7 @@ MANUAL = """
 WRAPPED = """
     name: w
     inputs: {auto_in: "{left: Int, right: Int}"}
-    use: [{module: controllers, params: {speed: 2}, inputs: {auto: auto_in}}]
+    use: [{module: with_manual_control, params: {speed: 2}, inputs: {auto: auto_in}}]
     outputs:
       motors: with_manual_control
 """

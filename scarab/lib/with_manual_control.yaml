@@ -1,15 +1,14 @@
-name: controllers
+name: with_manual_control
 description: |
-  Driving by the keyboard (report 4.1): manual_control from the w, a, s and d keys, and
-  with_manual_control, which the space key switches between them and an automatic controller.
+  An automatic controller that the keyboard can take over (report 4.1): the space key
+  switches between the input auto and manual_control.
 params:
   speed: 3             # speed units (8 mm/s each) for a full key
 inputs:
   auto: "{left: Int, right: Int}"
+use:
+  - {module: manual_control, params: {speed: speed}}
 signals:
-  manual_control:
-    lift: "{left: speed * keys.wasd.x + speed * keys.wasd.y, right: speed * keys.wasd.y - speed * keys.wasd.x}"
-    doc: w and s drive forward and back, a and d spin left and right; w with a turns about the left wheel
   manual_active:
     fold: keys.space
     init: "False"
