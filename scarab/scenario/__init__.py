@@ -11,7 +11,7 @@ The Python API (docs/scenarios.md has the file format; ``scarab test`` runs file
 from .case import Case, case_of, compile_plan, make_case
 from .checks import Outcome
 from .format import Scenario, ScenarioError, load_scenario, parse_scenario
-from .run import Result, run_case, run_scenario
+from .run import Result, figure_names, run_case, run_scenario
 
-__all__ = ["Case", "Outcome", "Result", "Scenario", "ScenarioError", "case_of", "compile_plan", "load_scenario",
+__all__ = ["Case", "Outcome", "Result", "Scenario", "ScenarioError", "case_of", "compile_plan", "figure_names", "load_scenario",
            "make_case", "parse_scenario", "run_case", "run_scenario"]

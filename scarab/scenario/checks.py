@@ -77,6 +77,10 @@ class Check:
     def finish(self, view: RunView) -> Outcome:
         raise NotImplementedError
 
+    def figure_keys(self) -> tuple[str, ...]:
+        """The names this check adds to a result's figures (``Outcome.figures``), known before the run."""
+        return ()
+
 
 # ---- the ground truth --------------------------------------------------------------
 
@@ -143,6 +147,9 @@ class Reach(Check):
             self.best, self.best_t = d, sim.t
         if self.first_t is None and d <= self.body.within:
             self.first_t = sim.t
+
+    def figure_keys(self) -> tuple[str, ...]:
+        return f"{self.key}_mm", f"{self.key}_time"
 
     def finish(self, view: RunView) -> Outcome:
         b = self.body
@@ -227,6 +234,9 @@ class Near(Check):
             self.pose = (view.sim.t, *view.robots[self.robot].pose()[:2])
             self.refresh = False
 
+    def figure_keys(self) -> tuple[str, ...]:
+        return (self.key,)
+
     def finish(self, view: RunView) -> Outcome:
         b, start = self.body, view.starts[self.robot]
         target = start[:2] if b.point is None else _place(b.point, b.frame, start)
@@ -278,6 +288,9 @@ class SignalTest(Check):
             if self.matches(v) == (self.test != "always"):
                 self.hit = (t, v)
 
+    def figure_keys(self) -> tuple[str, ...]:
+        return (self.key,)
+
     def finish(self, view: RunView) -> Outcome:
         what, want, test = label(self.name, self.path), self.want, self.test
         wanted = _range(want) if isinstance(want, Bounds) else _show(want)
@@ -318,6 +331,9 @@ class WallsMapped(Check):
 
     def on_signal(self, t: float, name: str, value: Any, view: RunView) -> None:
         self.value = value
+
+    def figure_keys(self) -> tuple[str, ...]:
+        return (self.key,)
 
     def finish(self, view: RunView) -> Outcome:
         b = self.body

@@ -9,7 +9,7 @@ when the scenario becomes a case (``scarab.scenario.case``).
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Literal, Optional, Union, get_args
+from typing import Any, Literal, Optional, TypeVar, Union, get_args
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError, field_validator, model_validator
@@ -19,6 +19,7 @@ from ..compiler.schema import parse_duration
 from ..sim.errors import WorldError, find_node, load_mapping, node_span
 
 Point = tuple[float, float]
+M = TypeVar("M", bound=BaseModel)
 #: a record field name, a tuple or list index, or a path of them
 FieldPath = Union[str, int, list[Union[str, int]]]
 
@@ -259,9 +260,9 @@ def _doc_loc(data: Any, err: dict) -> tuple:
     return tuple(kept)
 
 
-def _model_at(loc: tuple) -> type[BaseModel] | None:
-    """The model class whose fields are written at ``loc`` (keys and indices) in a scenario."""
-    model: type[BaseModel] | None = Scenario
+def _model_at(top: type[BaseModel], loc: tuple) -> type[BaseModel] | None:
+    """The model class whose fields are written at ``loc`` (keys and indices) in a ``top`` document."""
+    model: type[BaseModel] | None = top
     for part in loc:
         if isinstance(part, int):
             continue
@@ -281,19 +282,19 @@ def _where(loc: tuple) -> str:
     return "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in loc).lstrip(".")
 
 
-def _describe(err: dict, loc: tuple) -> tuple[str, tuple, bool]:
+def _describe(top: type[BaseModel], err: dict, loc: tuple, what: str) -> tuple[str, tuple, bool]:
     """A message for one pydantic error, the location to point at, and whether that is a key."""
     where, parent = _where(loc), _where(loc[:-1])
     kind = err["type"]
     if kind == "extra_forbidden":
-        model = _model_at(loc[:-1])
+        model = _model_at(top, loc[:-1])
         hint = did_you_mean(str(loc[-1]), model.model_fields) if model is not None else None
         return (f"unknown field '{loc[-1]}'" + (f" in {parent}" if parent else "")
                 + (f": {hint}" if hint else "")), loc, True
     if kind == "missing" and isinstance(loc[-1], int):
         return f"{parent}: item {loc[-1]} is missing (a point is [x, y])", loc[:-1], False
     if kind == "missing":
-        return f"missing field '{loc[-1]}' in {parent or 'the scenario'}", loc[:-1], False
+        return f"missing field '{loc[-1]}' in {parent or what}", loc[:-1], False
     msg = err["msg"].removeprefix("Value error, ")
     return (f"{where}: {msg}" if where else msg), loc, False
 
@@ -331,12 +332,23 @@ def scenario_from(data: Any, root: yaml.Node | None = None, path: str = "<scenar
     Raises:
         ScenarioError: located in ``root`` when given.
     """
+    return validate_located(Scenario, data, root, path, text, ScenarioError, "the scenario")
+
+
+def validate_located(model: type[M], data: Any, root: yaml.Node | None, path: str, text: str | None,
+                     error: type[WorldError], what: str) -> M:
+    """``model`` validated from a YAML document's data, or ``error`` at the first problem's line and column.
+
+    Args:
+        root: the document's composed nodes (None: the data was built in Python, no location).
+        what: the document in words, for a field missing at its top (``the scenario``).
+    """
     try:
-        return Scenario.model_validate(data)
+        return model.model_validate(data)
     except ValidationError as exc:
-        message, loc, at_key = _describe(*_first(data, exc.errors()))
+        message, loc, at_key = _describe(model, *_first(data, exc.errors()), what)
         span = node_span(find_node(root, loc, key=at_key), path) if root is not None else None
-        raise ScenarioError(message, span, text) from None
+        raise error(message, span, text) from None
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -351,4 +363,4 @@ def load_scenario(path: str | Path) -> Scenario:
 
 __all__ = ["Bounds", "Expect", "FieldPath", "InputEvent", "Instant", "KINDS", "Near", "Reach", "SIGNAL_TESTS",
            "Scenario", "ScenarioError", "SignalCheck", "StartPose", "WallGaps", "WallsMapped", "load_scenario",
-           "parse_scenario", "scenario_from"]
+           "parse_scenario", "scenario_from", "validate_located"]

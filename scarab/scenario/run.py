@@ -129,6 +129,25 @@ def _figures(view: RunView, names: list, summary, seed) -> dict[str, Any]:
     return out
 
 
+#: the figures of each driven robot, from the simulator's ground truth at the end
+TRUTH_FIGURES = ("distance_mm", "contacts", "contact_time", "x", "y", "heading")
+
+
+def figure_names(case: Case) -> list[str]:
+    """The keys of ``run_case(case).figures``, in their order, without running it (for tables' columns)."""
+    names = robot_names(case.plan)
+    out: list[str] = []
+    if case.world is not None:
+        for name in names:
+            prefix = f"{name}." if len(names) > 1 and name else ""
+            out += [prefix + f for f in TRUTH_FIGURES]
+    out += ["runtime_errors", "t_end", "seed"]
+    checks = build_checks(case.expect, case.plan, case.world is not None, lambda loc, m: ScenarioError(m))
+    for c in checks:
+        out += [k for k in c.figure_keys() if k not in out]
+    return out
+
+
 def run_case(case: Case, log: str | None = None) -> Result:
     """Run ``case`` (on a virtual clock, as fast as the CPU allows) and judge it.
 
@@ -191,4 +210,4 @@ def run_scenario(path: str, log: str | None = None, **overrides: Any) -> Result:
     return run_case(make_case(load_scenario(path), **overrides), log=log)
 
 
-__all__ = ["Result", "run_case", "run_scenario"]
+__all__ = ["Result", "TRUTH_FIGURES", "figure_names", "run_case", "run_scenario"]
