@@ -24,6 +24,7 @@ LAYERS = [
     {"compiler", "khepera", "dashboard"},
     {"sim"},
     {"scenario"},
+    {"sweep"},
     {"cli", "__init__", "__main__"},
 ]
 

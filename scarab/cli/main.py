@@ -1,4 +1,4 @@
-"""The ``scarab`` command line: check, lint, graph, run, replay, plot, schema, sim, test, calibrate."""
+"""The ``scarab`` command line: check, lint, graph, run, replay, plot, schema, sim, test, calibrate, sweep."""
 from __future__ import annotations
 
 import json
@@ -10,7 +10,7 @@ import typer
 from typer.core import TyperCommand
 
 from ..errors import UsageError
-from . import calibrate, test
+from . import calibrate, sweep, test
 from .common import parse_params as _params
 from .exits import EXIT_FAILED, guarded, reports
 
@@ -243,6 +243,7 @@ def _mount_sim() -> None:
 _mount_sim()
 test.mount(command)  # scarab test: scenarios (docs/scenarios.md), in a module of its own
 calibrate.mount(command)  # scarab calibrate: the IR calibrator (docs/calibration.md)
+sweep.mount(command)  # scarab sweep: many runs across params, worlds, seeds (docs/sweeps.md)
 
 
 def main() -> None:

@@ -153,7 +153,7 @@ def make_case(scenario: Scenario, *, params: Mapping[str, Any] | None = None, se
         plan = compile_plan(source, merged)
     if world is None and scenario.world is not None:
         world = load_world(_existing(scenario, "world"))
-    if world is None and _drives_robot(plan):
+    if world is None and drives_robot(plan):
         raise scenario.error((), "this spec drives a robot: give the scenario a world (world: worlds/arena.yaml)")
     if world is not None:
         try:
@@ -179,7 +179,8 @@ def _robot_names(plan: dict, names) -> set[str]:
     return {f"{r}.{k}" if r else k for r in robot_names(plan) for k in names}
 
 
-def _drives_robot(plan: dict) -> bool:
+def drives_robot(plan: dict) -> bool:
+    """Whether the plan reads a robot's sensors or drives its outputs (so it needs a world to run in)."""
     return bool(_robot_names(plan, INPUT_TYPES) & set(plan["inputs"])
                 or _robot_names(plan, ("motors", "leds")) & set(plan.get("outputs", {})))
 
@@ -206,4 +207,4 @@ def case_of(spec: str, world: World | str | None, duration: float, *, params: Ma
     return make_case(scenario_from(data), world=world if isinstance(world, World) else None)
 
 
-__all__ = ["Case", "case_of", "compile_plan", "make_case", "param_text", "with_start"]
+__all__ = ["Case", "case_of", "compile_plan", "drives_robot", "make_case", "param_text", "with_start"]

@@ -32,13 +32,13 @@ class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
 
-def _seconds(value: Any) -> Any:
+def seconds(value: Any) -> Any:
     """A duration as seconds: a number, or text such as ``600s``, ``10min``, ``500ms``."""
     if isinstance(value, str):
-        seconds = parse_duration(value)
-        if seconds is None:
+        parsed = parse_duration(value)
+        if parsed is None:
             raise ValueError(f"'{value}' is not a duration: write seconds (600) or 600s, 10min, 500ms")
-        return seconds
+        return parsed
     return value
 
 
@@ -99,7 +99,7 @@ class Reach(_Strict):
     by: Optional[float] = None
     frame: Literal["world", "map"] = "world"
 
-    _by = field_validator("by", mode="before")(_seconds)
+    _by = field_validator("by", mode="before")(seconds)
 
 
 class Near(_Strict):
@@ -111,7 +111,7 @@ class Near(_Strict):
     when: Optional[Instant] = None
     frame: Literal["world", "map"] = "world"
 
-    _at = field_validator("at", mode="before")(_seconds)
+    _at = field_validator("at", mode="before")(seconds)
 
     @model_validator(mode="after")
     def _one_moment(self) -> "Near":
@@ -212,7 +212,7 @@ class Scenario(_Strict):
     inputs: Union[str, list[InputEvent]] = Field(default_factory=list)
     expect: list[Expect] = Field(min_length=1)
 
-    _duration = field_validator("duration", mode="before")(_seconds)
+    _duration = field_validator("duration", mode="before")(seconds)
     _root: yaml.Node | None = PrivateAttr(None)
     _path: str = PrivateAttr("<scenario>")
     _text: str | None = PrivateAttr(None)
@@ -361,6 +361,6 @@ def load_scenario(path: str | Path) -> Scenario:
     return parse_scenario(text, str(path))
 
 
-__all__ = ["Bounds", "Expect", "FieldPath", "InputEvent", "Instant", "KINDS", "Near", "Reach", "SIGNAL_TESTS",
-           "Scenario", "ScenarioError", "SignalCheck", "StartPose", "WallGaps", "WallsMapped", "load_scenario",
-           "parse_scenario", "scenario_from", "validate_located"]
+__all__ = ["Bounds", "Expect", "FieldPath", "InputEvent", "Instant", "KINDS", "Near", "Reach",
+           "SIGNAL_TESTS", "Scenario", "ScenarioError", "SignalCheck", "StartPose", "WallGaps",
+           "WallsMapped", "load_scenario", "parse_scenario", "scenario_from", "seconds", "validate_located"]

@@ -1,0 +1,162 @@
+"""The local backend: worker processes on this machine, each with the job once and one run at a time.
+
+A worker gets the :class:`~scarab.sweep.prepare.Job` (the plans and the worlds) when it
+starts, then a run's index, template and seed over its own pipe, and answers with the
+run's row.  One run at a time per worker, each on its own pipe, so when a worker dies
+(a crash, the out-of-memory killer) the run it had is known: that run becomes an error
+row, a new worker takes its place, and the sweep goes on.
+
+Workers are forked from a fork server that has imported the run path, not from this
+process: they start warm, and inherit neither this process's threads (the progress
+bar's) nor the pipes of the other workers.  They ignore Ctrl-C: the sweep stops them
+itself (``terminate``) and keeps what finished.  A worker whose sweep is gone (killed)
+reads the end of its pipe and exits.
+"""
+from __future__ import annotations
+
+import multiprocessing
+import signal
+from collections import deque
+from dataclasses import dataclass
+from multiprocessing.connection import wait
+from typing import Any, Callable
+
+from .work import ERROR, Row, Runner, run_row, run_task
+
+#: ``(index, template, seed)``: a run as a worker gets it
+Task = tuple[int, int, Any]
+#: ``done(index, row)``: called in the sweep's thread as each run finishes
+Done = Callable[[int, Row], None]
+
+
+def died(exitcode: int | None) -> Row:
+    """The row of a run whose worker process died under it."""
+    if exitcode is not None and exitcode < 0:
+        try:
+            how = f"killed by signal {signal.Signals(-exitcode).name}"
+        except ValueError:
+            how = f"killed by signal {-exitcode}"
+    else:
+        how = f"exit code {exitcode}"
+    return Row(ERROR, f"the worker process died ({how}) during this run")
+
+
+def _serve(conn, job, runner: Runner) -> None:
+    """A worker's loop: a task in, its row out, until told to stop or the sweep is gone."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the sweep's to handle
+    while True:
+        try:
+            task = conn.recv()
+        except (EOFError, OSError):
+            return
+        if task is None:
+            return
+        index, template, seed = task
+        row = run_task(job, template, seed, runner)
+        try:
+            conn.send((index, row))
+        except OSError:
+            return
+
+
+@dataclass
+class _Worker:
+    process: Any
+    conn: Any
+    task: Task | None = None
+
+
+class LocalBackend:
+    """Runs on ``jobs`` worker processes of this machine (``runner``: what a worker calls per run)."""
+
+    def __init__(self, jobs: int, runner: Runner = run_row) -> None:
+        self.jobs, self.runner = max(1, jobs), runner
+        self.description = f"{self.jobs} worker process{'es' if self.jobs != 1 else ''}"
+        self._ctx = multiprocessing.get_context("forkserver")
+        self._ctx.set_forkserver_preload(["scarab.sweep.work"])
+
+    def _start(self, job) -> _Worker:
+        mine, theirs = self._ctx.Pipe()
+        process = self._ctx.Process(target=_serve, args=(theirs, job, self.runner), daemon=True,
+                                    name="scarab-sweep-worker")
+        process.start()
+        theirs.close()  # the worker holds the other end alone: when it dies, this end reads EOF
+        return _Worker(process, mine)
+
+    def run(self, job, tasks: list[Task], done: Done) -> None:
+        """Run ``tasks``; ``done(index, row)`` for each as it finishes, a dead worker's run included.
+
+        Whatever stops it (Ctrl-C, an error in ``done``), the workers are stopped before it returns.
+        """
+        pending = deque(tasks)
+        workers = [self._start(job) for _ in range(min(self.jobs, len(pending)))]
+        try:
+            for w in workers:
+                self._give(w, pending, job)
+            while any(w.task is not None for w in workers):
+                busy = [w for w in workers if w.task is not None]
+                ready = set(wait([w.conn for w in busy] + [w.process.sentinel for w in busy]))
+                for w in busy:
+                    if w.conn in ready or (w.process.sentinel in ready and w.conn.poll()):
+                        try:
+                            index, row = w.conn.recv()
+                        except (EOFError, OSError):
+                            self._replace(w, job, pending, done)
+                            continue
+                        w.task = None
+                        done(index, row)
+                        self._give(w, pending, job)
+                    elif w.process.sentinel in ready:
+                        self._replace(w, job, pending, done)
+        except BaseException:
+            _stop(workers, force=True)
+            raise
+        _stop(workers, force=False)
+
+    def _give(self, w: _Worker, pending: deque, job) -> None:
+        """The next task to ``w``, or the word to stop when there is none."""
+        for _ in range(3):
+            w.task = pending.popleft() if pending else None
+            try:
+                w.conn.send(w.task)
+                return
+            except OSError:  # it died between two runs: its task was not started, it goes back
+                if w.task is not None:
+                    pending.appendleft(w.task)
+                    w.task = None
+                if not pending:
+                    return
+                self._renew(w, job)
+        raise RuntimeError("worker processes die as they start: see the messages above")
+
+    def _renew(self, w: _Worker, job) -> None:
+        """A new worker process in ``w``'s place (the old one has ended)."""
+        w.process.join()
+        w.conn.close()
+        fresh = self._start(job)
+        w.process, w.conn = fresh.process, fresh.conn
+
+    def _replace(self, w: _Worker, job, pending: deque, done: Done) -> None:
+        """``w`` died: its run is an error row, and a new worker takes its place while runs remain."""
+        w.process.join()
+        task, w.task = w.task, None
+        done(task[0], died(w.process.exitcode))
+        if pending:
+            self._renew(w, job)
+            self._give(w, pending, job)
+
+
+def _stop(workers: list[_Worker], force: bool) -> None:
+    """Wait for the workers to end (told to stop already), or end them (``force``)."""
+    for w in workers:
+        if force and w.process.is_alive():
+            w.process.terminate()
+    for w in workers:
+        w.process.join(timeout=5)
+        if w.process.is_alive():
+            w.process.kill()
+            w.process.join()
+        w.conn.close()
+
+
+__all__ = ["Done", "LocalBackend", "Task", "died"]
