@@ -218,13 +218,17 @@ def replay(log: str, check_outputs: bool = typer.Option(False, "--check", help="
 
 
 @command()
-def plot(log: str, output: str = typer.Option("run.png", "-o", "--output", help="picture to write (.png, .svg, .pdf)"),
-         size: Optional[str] = typer.Option(None, "--size", help="width x height in pixels (default: 1000 wide, as tall as the map)"),
-         graph: bool = typer.Option(False, "--graph", help="draw the controller's graph under the map (needs Graphviz)")):
-    """Draw a recorded run: the map, the true and the odometry paths, contacts, start and end."""
-    from .plot import plot_log
+def plot(log: str = typer.Argument(..., help="a run's log, or a sweep's results (.csv, .parquet)"),
+         output: str = typer.Option("run.png", "-o", "--output", help="picture to write (.png, .svg, .pdf)"),
+         size: Optional[str] = typer.Option(None, "--size", help="width x height in pixels (default: 1000 wide, as "
+                                                                  "tall as the map; a sweep's results: 1000x600)"),
+         graph: bool = typer.Option(False, "--graph", help="draw the controller's graph under the map (needs Graphviz)"),
+         figure: Optional[str] = typer.Option(None, "--figure", metavar="NAME",
+                                              help="a sweep's results: draw this figure's mean (default: the share passing)")):
+    """Draw a recorded run (the map, the paths, contacts), or a sweep's results (docs/sweeps.md)."""
+    from .plot import plot_file
 
-    for note in plot_log(log, output, size, graph):
+    for note in plot_file(log, output, size, graph, figure):
         _err(f"note: {note}")
     typer.echo(f"wrote {output}")
 

@@ -1,5 +1,8 @@
 """``scarab plot LOG``: a picture of a recorded run (matplotlib, no display needed).
 
+A sweep's results (``.csv``, ``.parquet``) are drawn by ``sweep_plot.py`` (``plot_file``
+picks by the file's kind).
+
 The map is drawn in the world's frame when the log has the simulator's world (walls,
 lights, the true path of each robot, its contacts); the odometry path is the plan's
 ``position`` signal, got by replaying the log, placed at the robot's true start.  A log
@@ -327,16 +330,49 @@ def plot_log(path: str, output: str, size: str | None = None, graph: bool = Fals
     """
     from ..runtime.record import load_log
 
-    fmt = os.path.splitext(output)[1].lstrip(".").lower()
-    if fmt not in FORMATS:
-        raise UsageError(f"cannot write a picture as '{output}': name it .png, .svg or .pdf")
+    fmt = output_format(output)
     wh = parse_size(size) if size is not None else None
     _matplotlib()
     fig, notes = figure(load_log(path), wh, graph)
+    save_figure(fig, output, fmt)
+    return notes
+
+
+def output_format(output: str) -> str:
+    """The picture's format from its file's name (png, svg, pdf).
+
+    Raises:
+        UsageError: another extension.
+    """
+    fmt = os.path.splitext(output)[1].lstrip(".").lower()
+    if fmt not in FORMATS:
+        raise UsageError(f"cannot write a picture as '{output}': name it .png, .svg or .pdf")
+    return fmt
+
+
+def save_figure(fig, output: str, fmt: str) -> None:
+    """Write a figure atomically (a temporary file beside it, then renamed).
+
+    Raises:
+        PlotError: it cannot be written.
+    """
     tmp = output + ".part"
     try:
         fig.savefig(tmp, format=fmt, dpi=100)
     except OSError as exc:
         raise PlotError(f"cannot write {output}: {exc.strerror or exc}") from None
     os.replace(tmp, output)
-    return notes
+
+
+def plot_file(path: str, output: str, size: str | None = None, graph: bool = False,
+              figure_name: str | None = None) -> list[str]:
+    """Draw a file by its kind: a sweep's results (``.csv``, ``.parquet``), else a run's log; its notes."""
+    if path.endswith((".csv", ".parquet")):
+        if graph:
+            raise UsageError("--graph draws a run's controller under its map: a sweep's results have no map")
+        from .sweep_plot import plot_results
+
+        return plot_results(path, output, size, figure_name)
+    if figure_name is not None:
+        raise UsageError(f"--figure is for a sweep's results (.csv, .parquet), not a run's log ({path})")
+    return plot_log(path, output, size, graph)

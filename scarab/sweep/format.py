@@ -24,7 +24,13 @@ MAX_RANGE = 100_000
 
 
 class SweepError(ScenarioError):
-    """A sweep file that is wrong, with its line and column."""
+    """A sweep file that is wrong, with its line and column; ``cause``: another file's error behind it."""
+
+    cause: str | None = None
+
+    def render(self) -> str:
+        text = super().render()
+        return text + "".join(f"\n  {line}" for line in self.cause.splitlines()) if self.cause else text
 
 
 class _Strict(BaseModel):
@@ -95,11 +101,12 @@ class Sweep(_Strict):
         base = Path(self._path).parent if self._root is not None else Path(".")
         return str(base / relative)
 
-    def error(self, loc: tuple, message: str, *, key: bool = False) -> SweepError:
-        """A SweepError located at ``loc`` (keys and indices) in the sweep file."""
-        if self._root is None:
-            return SweepError(message)
-        return SweepError(message, node_span(find_node(self._root, loc, key=key), self._path), self._text)
+    def error(self, loc: tuple, message: str, *, key: bool = False, cause: str | None = None) -> SweepError:
+        """A SweepError located at ``loc`` (keys and indices) in the sweep file (``cause``: printed under it)."""
+        span = node_span(find_node(self._root, loc, key=key), self._path) if self._root is not None else None
+        err = SweepError(message, span, self._text)
+        err.cause = cause
+        return err
 
     def param_values(self) -> dict[str, list[Scalar]]:
         """Each param's values in the file's order: a list as written, a range expanded, one value alone.

@@ -113,7 +113,7 @@ def _compile(sweep: Sweep, source: str, base: dict, combo: dict[str, Scalar]) ->
         at = ("params", culprit, values[culprit].index(combo[culprit])) if culprit and isinstance(
             sweep.params[culprit], list) else ("params", culprit) if culprit else ("params",)
         what = f"{culprit}={cell(combo[culprit])}" if culprit else ", ".join(f"{n}={cell(v)}" for n, v in combo.items())
-        raise sweep.error(at, f"the spec does not compile with {what}:\n" + exc.render()) from None
+        raise sweep.error(at, f"the spec does not compile with {what}:", cause=exc.render()) from None
 
 
 def _worlds(sweep: Sweep, scenario: Scenario) -> list[tuple[str, World | None]]:
@@ -186,7 +186,7 @@ def prepare(sweep: Sweep) -> SweepPlan:
             try:
                 assign_robots(world, robot_names(plans[0]))
             except WorldError as exc:
-                raise sweep.error(("worlds", j), f"world '{label}': {exc.message}") from None
+                raise sweep.error(("worlds", j), exc.message) from None
     templates = tuple(make_case(scenario, params=combo, plan=plan, world=world, duration=sweep.duration)
                       for combo, plan in zip(combos, plans) for _, world in worlds)
     figures = _figures(sweep, figure_names(templates[0]))

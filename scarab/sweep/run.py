@@ -56,7 +56,7 @@ def run_sweep(plan: SweepPlan, path: str, backend, resume: bool = False,
     journal, opened = Journal.open(path, columns, resume)
     try:
         by_key = {run.key: run for run in plan.runs}
-        stale = [k for k, cells in opened.rows.items() if k in by_key and cells[-1] != by_key[k].digest]
+        stale = [r.key for r in plan.runs if r.key in opened.rows and opened.rows[r.key][-1] != r.digest]
         if stale:
             raise TableError(f"{path}: {len(stale)} of its rows were made by other runs than this sweep's of the "
                              f"same key (first: {stale[0]}): the spec, a world, the duration, the assertions or the "

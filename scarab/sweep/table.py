@@ -90,8 +90,9 @@ def number(v: Any) -> float | None:
 
 
 def _line(cells: Iterable[str]) -> bytes:
+    """One row as one line of CSV (a newline in a cell would make it two: it is joined)."""
     out = io.StringIO()
-    csv.writer(out, lineterminator="\n").writerow(list(cells))
+    csv.writer(out, lineterminator="\n").writerow([one_line(c) if "\n" in c or "\r" in c else c for c in cells])
     return out.getvalue().encode("utf-8")
 
 

@@ -40,7 +40,7 @@ def run_row(case: Case, figures: tuple[str, ...]) -> Row:
     try:
         result = run_case(case)
     except ScarabError as exc:
-        return Row(ERROR, one_line(exc.render()))
+        return Row(ERROR, one_line(exc.render()).removeprefix("error: "))
     except Exception as exc:  # a bug of Scarab's on this case: the row says where
         frame = traceback.extract_tb(exc.__traceback__)[-1]
         return Row(ERROR, one_line(f"{type(exc).__name__}: {exc} (at {os.path.basename(frame.filename)}:{frame.lineno}, a bug in Scarab)"))
