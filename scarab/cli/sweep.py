@@ -109,6 +109,9 @@ def sweep(file: str = typer.Argument(..., help="a sweep file (.yaml): a spec or 
         path = output or f"{plan.label}.csv"
         if not path.endswith(".csv"):
             raise UsageError(f"-o {path}: the results are a CSV table: name it .csv (a Parquet copy goes beside it)")
+        if os.path.exists(path) and not resume:
+            raise UsageError(f"{path} exists", "--resume goes on with the runs it lacks; -o names another file; "
+                             "delete it to start again")
         print(f"sweep {plan.label}: {len(plan.runs)} runs ({_shape(plan)}), {plan.job.templates[0].duration:g} s each, "
               f"on {backend.description}; results: {path}", flush=True)
         started = time.perf_counter()

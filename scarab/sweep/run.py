@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 from .prepare import Run, SweepPlan
-from .table import STATUS, Journal, TableError, cell, write_parquet
+from .table import STATUS, Journal, TableError, cell, read_rows, write_parquet
 from .work import PASS, Row
 
 
@@ -93,6 +93,10 @@ def run_sweep(plan: SweepPlan, path: str, backend, resume: bool = False,
             outcome.interrupted = True
     finally:
         journal.close()
+    if outcome.interrupted:  # Ctrl-C may have come between a row's write and its count: the file says
+        written = read_rows(path, columns).rows
+        outcome.rows = {k: cells for k, cells in written.items() if k in by_key}
+        outcome.ran = len(outcome.rows) - outcome.before
     outcome.parquet = write_parquet(path)
     return outcome
 

@@ -161,6 +161,15 @@ class Journal:
         self._fh.close()
 
 
+def read_rows(path: str, columns: list[str]) -> Opened:
+    """The whole rows of a results file with these columns, by key (a torn last line left out).
+
+    Raises:
+        TableError: as ``Journal.open`` does.
+    """
+    return _read_journal(path, columns)[0]
+
+
 def _read_journal(path: str, columns: list[str]) -> tuple[Opened, int]:
     """The whole rows of a results file and the byte where the next row goes (a torn line is dropped)."""
     try:
@@ -290,4 +299,4 @@ def _read_parquet(path: str) -> Table:
 
 
 __all__ = ["DETAIL", "DIGEST", "FIXED", "Journal", "KEY", "Opened", "SEED", "STATUS", "Table", "TableError",
-           "WORLD", "cell", "number", "one_line", "parquet_path", "read_table", "value", "write_parquet"]
+           "WORLD", "cell", "number", "one_line", "parquet_path", "read_rows", "read_table", "value", "write_parquet"]
