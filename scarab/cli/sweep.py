@@ -98,7 +98,7 @@ def sweep(file: str = typer.Argument(..., help="a sweep file (.yaml): a spec or 
                                                   "(default: the cluster's CPUs)"),
           ray: Optional[str] = typer.Option(None, "--ray", metavar="auto|ADDRESS",
                                             help="run on Ray: auto starts one on this machine; else a cluster's "
-                                                 "address (needs pip install 'scarab[ray]')")):
+                                                 "address (needs Ray installed: the ray extra)")):
     """Run a controller many times across params, worlds and seeds: a row per run, a summary per combination."""
     bar = _Bar()
     try:

@@ -17,6 +17,7 @@ from .plot import TRUE_COLORS, PlotError, _matplotlib, output_format, parse_size
 
 #: the colours of the worlds' lines (the run plot's, then more)
 WORLD_COLORS = TRUE_COLORS + ("#d62728", "#2ca02c", "#e07b00", "#555555")
+MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*")
 
 
 def _quantity(table: Table, figure: str | None):
@@ -71,16 +72,18 @@ def _line(ax, table: Table, param: str, q, what: str, share: bool) -> None:
     for k, world in enumerate(worlds):
         vals = [per.get((world, v), []) for v in xs]
         color = WORLD_COLORS[k % len(WORLD_COLORS)]
-        ax.plot(pos, [_mean(v) for v in vals], marker="o", markersize=4, color=color, linewidth=1.5,
-                label=world or "runs")
+        # a marker of its own per world: where the lines lie on each other (all passing), each still shows
+        ax.plot(pos, [_mean(v) for v in vals], marker=MARKERS[k % len(MARKERS)], markersize=6, color=color,
+                linewidth=1.5, markerfacecolor="none", label=world or "runs")
         if not share and any(len(v) > 1 for v in vals):
             ax.fill_between(pos, [min(v) if v else math.nan for v in vals], [max(v) if v else math.nan for v in vals],
                             color=color, alpha=0.12, linewidth=0)
     if len(worlds) > 1:
         every = _groups(table, q, lambda r: r[param])
-        ax.plot(pos, [_mean(every.get(v, [])) for v in xs], color="black", linewidth=2.8, marker="o",
-                markersize=5, label="all worlds", zorder=5)
-    if not numeric:
+        # wide, light and under the worlds' lines, so that their markers show on it
+        ax.plot(pos, [_mean(every.get(v, [])) for v in xs], color="black", linewidth=6, alpha=0.25,
+                solid_capstyle="round", label="all worlds", zorder=1)
+    if not numeric or len(xs) <= 15:
         ax.set_xticks(pos, [str(v) for v in xs])
     ax.set_xlabel(param)
     ax.set_ylabel(what + ("" if share else " (mean; band: least to most)"))
@@ -89,7 +92,7 @@ def _line(ax, table: Table, param: str, q, what: str, share: bool) -> None:
         ax.yaxis.set_major_formatter(lambda y, _: f"{y:.0%}")
     ax.grid(True, color="#dddddd", linewidth=0.6)
     ax.set_axisbelow(True)
-    ax.legend(fontsize=8, frameon=False, loc="best")
+    ax.legend(fontsize=9, frameon=False, loc="upper left", bbox_to_anchor=(1.01, 1.0))
 
 
 def _heatmap(fig, ax, table: Table, px: str, py: str, q, what: str, share: bool) -> None:

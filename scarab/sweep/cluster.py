@@ -92,8 +92,11 @@ class RayBackend:
                 raise UsageError(f"Ray's workers run Scarab {', '.join(sorted(set(versions)))}, this is {__version__}",
                                  "install the same Scarab on every node of the cluster")
             self._loop(ray, actors, actor_class, job_ref, deque(tasks), done)
+            for a in actors.values():  # done: each ends when its calls are (ray.kill would be a crash to Ray)
+                a.__ray_terminate__.remote()
+            actors = {}
         finally:
-            for a in actors.values():
+            for a in actors.values():  # stopped halfway (Ctrl-C, an error): at once
                 ray.kill(a)
             if started:
                 ray.shutdown()

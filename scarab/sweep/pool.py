@@ -104,8 +104,8 @@ class LocalBackend:
                             self._replace(w, job, pending, done)
                             continue
                         w.task = None
+                        self._give(w, pending, job)  # first: the worker goes on while the row is written
                         done(index, row)
-                        self._give(w, pending, job)
                     elif w.process.sentinel in ready:
                         self._replace(w, job, pending, done)
         except BaseException:
