@@ -22,6 +22,7 @@ BENCHES = [
     ("loc.py", []),
     ("controllers_table.py", ["--rounds", "1"]),
     ("footprint.py", ["--importtime", "bench/importtime_robot_run.txt"]),
+    ("sweep.py", ["--rounds", "3"]),
 ]
 
 

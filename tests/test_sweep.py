@@ -191,3 +191,19 @@ def test_a_journal_row_is_on_the_disk_when_append_returns(tmp_path):
     journal, opened = Journal.open(path, ["key", "world", "seed", "status", "detail", "digest"], resume=True)
     assert opened.rows == {"a b": ["a b", "w", "1", "pass", 'a, "quoted" / second line', "d"]} and not opened.torn
     journal.close()
+
+
+def test_the_worked_example_of_the_docs_is_what_the_sweep_gives(tmp_path):
+    """docs/sweeps.md's table, for near 100 (stuck in the dead end) and 300 (the shipped value)."""
+    plan = prepare(load_sweep(os.path.join(ROOT, "sweeps", "wanderer_near.yaml")))
+    assert len(plan.runs) == 400 and plan.worlds == ["arena", "maze", "rooms", "dead_end"]
+    plan.runs = [r for r in plan.runs if r.key.startswith(("near=100 ", "near=300 "))]
+    outcome = run_sweep(plan, str(tmp_path / "near.csv"), LocalBackend(2))
+    got = {s.values["near"]: s for s in summarize(plan, outcome.rows) if s.runs}
+    docs = open(os.path.join(ROOT, "docs", "sweeps.md"), encoding="utf-8").read().splitlines()
+    for near in ("100", "300"):
+        line = next(x for x in docs if x.split()[:1] == [near] and "%" in x)
+        assert render(plan, [got[near]]).splitlines()[1].split() == line.split()
+    stuck = read_table(str(tmp_path / "near.csv")).rows
+    assert {r["detail"] for r in stuck if r["key"] == "near=100 world=dead_end seed=4"} == {
+        "distance 228.6 mm (at least 1.00 m)"}

@@ -1,10 +1,11 @@
 """The local backend: worker processes on this machine, each with the job once and one run at a time.
 
 A worker gets the :class:`~scarab.sweep.prepare.Job` (the plans and the worlds) when it
-starts, then a run's index, template and seed over its own pipe, and answers with the
-run's row.  One run at a time per worker, each on its own pipe, so when a worker dies
-(a crash, the out-of-memory killer) the run it had is known: that run becomes an error
-row, a new worker takes its place, and the sweep goes on.
+starts, then runs (an index, a template, a seed) over its own pipe, and answers each
+with its row.  It has two runs at a time: one it makes, one waiting, so it never waits
+for this process between runs.  It makes them in order, so when a worker dies (a crash,
+the out-of-memory killer) the run it was making is its oldest: that run becomes an
+error row, the other goes back, a new worker takes its place, and the sweep goes on.
 
 Workers are forked from a fork server that has imported the run path, not from this
 process: they start warm, and inherit neither this process's threads (the progress
@@ -17,7 +18,7 @@ from __future__ import annotations
 import multiprocessing
 import signal
 from collections import deque
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from multiprocessing.connection import wait
 from typing import Any, Callable
 
@@ -59,11 +60,18 @@ def _serve(conn, job, runner: Runner) -> None:
             return
 
 
+#: runs sent to a worker ahead: one running, one waiting in its pipe, so that it never waits for this
+#: process (busy writing a row, or not given the CPU on a loaded machine) between two runs
+DEPTH = 2
+
+
 @dataclass
 class _Worker:
     process: Any
     conn: Any
-    task: Task | None = None
+    #: the runs sent and not answered, oldest first: a worker runs them in order
+    tasks: deque = field(default_factory=deque)
+    stopped: bool = False
 
 
 class LocalBackend:
@@ -92,58 +100,68 @@ class LocalBackend:
         workers = [self._start(job) for _ in range(min(self.jobs, len(pending)))]
         try:
             for w in workers:
-                self._give(w, pending, job)
-            while any(w.task is not None for w in workers):
-                busy = [w for w in workers if w.task is not None]
+                self._fill(w, pending, job)
+            while any(w.tasks for w in workers):
+                busy = [w for w in workers if w.tasks]
                 ready = set(wait([w.conn for w in busy] + [w.process.sentinel for w in busy]))
                 for w in busy:
                     if w.conn in ready or (w.process.sentinel in ready and w.conn.poll()):
                         try:
                             index, row = w.conn.recv()
                         except (EOFError, OSError):
-                            self._replace(w, job, pending, done)
+                            self._died(w, job, pending, done)
                             continue
-                        w.task = None
-                        self._give(w, pending, job)  # first: the worker goes on while the row is written
+                        w.tasks.popleft()
+                        self._fill(w, pending, job)  # first: the worker goes on while the row is written
                         done(index, row)
                     elif w.process.sentinel in ready:
-                        self._replace(w, job, pending, done)
+                        self._died(w, job, pending, done)
         except BaseException:
             _stop(workers, force=True)
             raise
         _stop(workers, force=False)
 
-    def _give(self, w: _Worker, pending: deque, job) -> None:
-        """The next task to ``w``, or the word to stop when there is none."""
-        for _ in range(3):
-            w.task = pending.popleft() if pending else None
+    def _fill(self, w: _Worker, pending: deque, job) -> None:
+        """Send ``w`` runs until it has DEPTH, or the word to stop when it has none and none are left."""
+        renewed = 0
+        while len(w.tasks) < DEPTH and pending:
+            task = pending.popleft()
             try:
-                w.conn.send(w.task)
+                w.conn.send(task)
+                w.tasks.append(task)
+                continue
+            except OSError:  # it died between two runs: the run goes back
+                pending.appendleft(task)
+            if w.tasks:  # it has runs: its end is seen through its pipe, and _died replaces it
                 return
-            except OSError:  # it died between two runs: its task was not started, it goes back
-                if w.task is not None:
-                    pending.appendleft(w.task)
-                    w.task = None
-                if not pending:
-                    return
-                self._renew(w, job)
-        raise RuntimeError("worker processes die as they start: see the messages above")
+            if renewed == 3:
+                raise RuntimeError("worker processes die as they start: see the messages above")
+            renewed += 1
+            self._renew(w, job)  # nothing of it is waited for: replace it here
+        if not w.tasks and not pending and not w.stopped:
+            w.stopped = True
+            try:
+                w.conn.send(None)
+            except OSError:
+                pass
 
     def _renew(self, w: _Worker, job) -> None:
         """A new worker process in ``w``'s place (the old one has ended)."""
         w.process.join()
         w.conn.close()
         fresh = self._start(job)
-        w.process, w.conn = fresh.process, fresh.conn
+        w.process, w.conn, w.stopped = fresh.process, fresh.conn, False
 
-    def _replace(self, w: _Worker, job, pending: deque, done: Done) -> None:
-        """``w`` died: its run is an error row, and a new worker takes its place while runs remain."""
+    def _died(self, w: _Worker, job, pending: deque, done: Done) -> None:
+        """``w`` died: the run it was making (its oldest) is an error row, the others go back."""
         w.process.join()
-        task, w.task = w.task, None
-        done(task[0], died(w.process.exitcode))
+        running = w.tasks.popleft()
+        pending.extendleft(reversed(w.tasks))
+        w.tasks.clear()
+        done(running[0], died(w.process.exitcode))
         if pending:
             self._renew(w, job)
-            self._give(w, pending, job)
+            self._fill(w, pending, job)
 
 
 def _stop(workers: list[_Worker], force: bool) -> None:
@@ -159,4 +177,4 @@ def _stop(workers: list[_Worker], force: bool) -> None:
         w.conn.close()
 
 
-__all__ = ["Done", "LocalBackend", "Task", "died"]
+__all__ = ["DEPTH", "Done", "LocalBackend", "Task", "died"]

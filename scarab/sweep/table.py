@@ -153,9 +153,13 @@ class Journal:
         self._write(_line(cells))
 
     def _write(self, data: bytes) -> None:
-        self._fh.write(data)
-        self._fh.flush()
-        os.fsync(self._fh.fileno())
+        try:
+            self._fh.write(data)
+            self._fh.flush()
+            os.fsync(self._fh.fileno())
+        except OSError as exc:  # a full disk: the rows before are whole, --resume goes on once there is room
+            raise TableError(f"cannot write {self.path}: {exc.strerror or exc}",
+                             "make room, then --resume goes on from the last whole row") from None
 
     def close(self) -> None:
         self._fh.close()
