@@ -5,6 +5,7 @@ import os
 import pty
 import re
 import signal
+import struct
 import subprocess
 import sys
 import time
@@ -182,8 +183,13 @@ def test_plot_draws_a_sweep_s_results_by_the_file_s_kind(tmp_path):
     for source, args in (("two.csv", []), ("two.parquet", ["--figure", "contact_time"])):
         p = scarab("plot", source, "-o", "two.png", *args, cwd=tmp_path)
         assert p.returncode == 0 and p.stdout == "wrote two.png\n", p.stderr
-        assert (tmp_path / "two.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        png = (tmp_path / "two.png").read_bytes()
+        assert png[:8] == b"\x89PNG\r\n\x1a\n"
+        assert struct.unpack(">II", png[16:24]) == (900, 500)  # the default size: IHDR's width and height
         os.remove(tmp_path / "two.png")
+    sized = scarab("plot", "two.csv", "-o", "two.png", "--size", "640x400", cwd=tmp_path)
+    assert sized.returncode == 0, sized.stderr
+    assert struct.unpack(">II", (tmp_path / "two.png").read_bytes()[16:24]) == (640, 400)
     wrong = scarab("plot", "two.csv", "-o", "x.png", "--figure", "distance", cwd=tmp_path)
     assert wrong.returncode == 2
     assert wrong.stderr == ("error: --figure distance: the results have no such figure: did you mean "

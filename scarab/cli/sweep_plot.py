@@ -18,6 +18,8 @@ from .plot import TRUE_COLORS, PlotError, _matplotlib, output_format, parse_size
 #: the colours of the worlds' lines (the run plot's, then more)
 WORLD_COLORS = TRUE_COLORS + ("#d62728", "#2ca02c", "#e07b00", "#555555")
 MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*")
+#: the picture's size in pixels without ``--size``: wide enough for ten values and the legend beside them
+SIZE = (900, 500)
 
 
 def _quantity(table: Table, figure: str | None):
