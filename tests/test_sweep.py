@@ -45,6 +45,24 @@ def crash_on_seed_2(case, figures):
     return run_row(case, figures)
 
 
+def where(case, figures):
+    """A runner that answers with the worker's process and session ids in place of the figures."""
+    return Row("pass", "", (os.getpid(), os.getsid(0)) + (None,) * (len(figures) - 2))
+
+
+@pytest.mark.parametrize("own", [True, False])
+def test_each_worker_runs_in_a_session_of_its_own_unless_told(plan, tmp_path, own):
+    out = str(tmp_path / "where.csv")
+    run_sweep(plan, out, LocalBackend(2, runner=where, own_session=own))
+    figures = plan.job.figures
+    ids = {(row[figures[0]], row[figures[1]]) for row in read_table(out).rows}
+    assert len({pid for pid, _ in ids}) == 2  # two workers made the runs
+    if own:
+        assert all(sid == pid for pid, sid in ids)  # each leads its own session: a CPU share of its own
+    else:
+        assert {sid for _, sid in ids} == {os.getsid(0)}  # this process's session
+
+
 def test_the_rows_are_the_runs_of_a_plain_loop_whatever_the_jobs(plan, tmp_path):
     one, two = str(tmp_path / "one.csv"), str(tmp_path / "two.csv")
     first = run_sweep(plan, one, LocalBackend(1))

@@ -53,24 +53,48 @@ def wait_for_rows(path, n: int, proc, timeout: float = 120.0) -> None:
         time.sleep(0.005)
 
 
-def group_alive(pgid: int) -> list[int]:
-    """The processes of a group that still run (zombies waiting for a parent do not run)."""
-    alive = []
+def processes() -> dict[int, tuple[int, int, str]]:
+    """Every process that runs now (a zombie waiting for its parent does not): pid to (parent, session, state)."""
+    found = {}
     for pid in filter(str.isdigit, os.listdir("/proc")):
         try:
             stat = open(f"/proc/{pid}/stat").read()
         except OSError:
             continue
         fields = stat[stat.rindex(")") + 2:].split()
-        if int(fields[2]) == pgid and fields[0] != "Z":
-            alive.append(int(pid))
-    return alive
+        if fields[0] != "Z":
+            found[int(pid)] = (int(fields[1]), int(fields[3]), fields[0])
+    return found
 
 
-def wait_group_gone(pgid: int, timeout: float = 30.0) -> None:
+def descendants(pid: int) -> list[int]:
+    """The processes ``pid`` started, and theirs (the sweep's fork server and its workers)."""
+    now, found, todo = processes(), [], [pid]
+    while todo:
+        parent = todo.pop()
+        children = [p for p, (pp, _, _) in now.items() if pp == parent]
+        found += children
+        todo += children
+    return found
+
+
+def workers_of(proc, n: int, timeout: float = 60.0) -> list[int]:
+    """The pids of the sweep's ``n`` workers once they run: the fork server's children, each leading a session."""
     deadline = time.monotonic() + timeout
-    while group_alive(pgid):
-        assert time.monotonic() < deadline, f"processes left behind: {group_alive(pgid)}"
+    while True:
+        now = processes()
+        found = [p for p in descendants(proc.pid) if now.get(p, (0, 0, ""))[1] == p]
+        if len(found) >= n:
+            return found
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < deadline, f"no {n} workers: {descendants(proc.pid)}"
+        time.sleep(0.01)
+
+
+def wait_gone(pids: list[int], timeout: float = 30.0) -> None:
+    deadline = time.monotonic() + timeout
+    while alive := [p for p in pids if p in processes()]:
+        assert time.monotonic() < deadline, f"processes left behind: {alive}"
         time.sleep(0.05)
 
 
@@ -116,9 +140,10 @@ def test_kill_9_mid_sweep_then_resume_gives_the_uninterrupted_table(tmp_path):
     cut = tmp_path / "cut.csv"
     proc = start("sweep", str(sweep), "-o", str(cut), "-j", "2", cwd=tmp_path)
     wait_for_rows(cut, 8, proc)
+    left = descendants(proc.pid)  # its fork server and workers
     os.kill(proc.pid, signal.SIGKILL)
     proc.communicate()
-    wait_group_gone(proc.pid)  # its workers see the sweep gone and end themselves
+    wait_gone(left)  # they see the sweep gone and end themselves
     before = rows(cut)
     assert 8 <= len(before) < 60
     again = scarab("sweep", str(sweep), "-o", str(cut), "--resume", "-j", "2", cwd=tmp_path)
@@ -130,16 +155,55 @@ def test_kill_9_mid_sweep_then_resume_gives_the_uninterrupted_table(tmp_path):
     assert sorted(rows(cut)) == sorted(rows(tmp_path / "whole.csv"))  # none lost, none twice
 
 
+#: a sweep whose runs never end (each sleeps), through the Python API: its workers are in the middle of a run
+STUCK = f"""\
+import sys, time
+from scarab.sweep import LocalBackend, parse_sweep, prepare, run_sweep
+
+
+def stuck(case, figures):
+    time.sleep(600)
+
+
+if __name__ == "__main__":
+    plan = prepare(parse_sweep("spec: {ROOT}/specs/wanderer.yaml\\nworlds: [{ROOT}/worlds/arena.yaml]\\n"
+                               "seeds: 4\\nduration: 10\\n"))
+    run_sweep(plan, sys.argv[1], LocalBackend(2, runner=stuck))
+"""
+
+
+def test_kill_9_of_the_sweep_ends_its_workers_in_the_middle_of_a_run(tmp_path):
+    (tmp_path / "stuck.py").write_text(STUCK)
+    with open(tmp_path / "err.txt", "w") as err:  # a file: the workers would hold a pipe open
+        proc = subprocess.Popen([sys.executable, "stuck.py", "r.csv"], cwd=tmp_path, stdout=err, stderr=err,
+                                start_new_session=True)
+    workers = workers_of(proc, 2)
+    try:
+        time.sleep(0.3)  # in their runs now: neither reads its pipe for ten minutes
+        assert all(processes()[w][2] == "S" for w in workers)
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait()
+        wait_gone(workers, timeout=10)  # their watch threads see the lifeline's end
+    finally:
+        for w in workers:  # the test failing: leave no process asleep behind it
+            try:
+                os.kill(w, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+
+
 def test_ctrl_c_stops_the_workers_and_keeps_what_finished(tmp_path):
     sweep = tmp_path / "long.yaml"
     sweep.write_text(LONG)
     out = tmp_path / "r.csv"
     proc = start("sweep", str(sweep), "-o", str(out), "-j", "2", cwd=tmp_path)
     wait_for_rows(out, 5, proc)
-    os.killpg(proc.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the sweep and its workers
+    workers_of(proc, 2)  # each in a session of its own, so the terminal's Ctrl-C does not reach them
+    left = descendants(proc.pid)
+    os.killpg(proc.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the processes of the terminal's session
     stdout, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 130, stderr
-    wait_group_gone(proc.pid)
+    wait_gone(left)  # the sweep stopped its workers itself
     done = rows(out)
     assert 5 <= len(done) < 60 and open(out, encoding="utf-8").read().endswith("\n")
     assert stderr.splitlines()[-1] == (f"interrupted: {len(done)} of 60 runs done; scarab sweep {sweep} "

@@ -9,14 +9,25 @@ error row, the other goes back, a new worker takes its place, and the sweep goes
 
 Workers are forked from a fork server that has imported the run path, not from this
 process: they start warm, and inherit neither this process's threads (the progress
-bar's) nor the pipes of the other workers.  They ignore Ctrl-C: the sweep stops them
-itself (``terminate``) and keeps what finished.  A worker whose sweep is gone (killed)
-reads the end of its pipe and exits.
+bar's) nor the pipes of the other workers.
+
+Each worker starts a session of its own (``os.setsid``).  Linux shares the cores
+between sessions first (``sched_autogroup_enabled``): in the sweep's session, all the
+workers together would get what one command gets while other sessions are busy, and
+two workers would run no faster than one.  In their own sessions each gets what a
+command of its own would.  Out of the terminal's session, no Ctrl-C reaches them: the
+sweep stops them itself (``terminate``) and keeps what finished.  When the sweep is
+killed (``kill -9``), each worker's watch thread reads the end of a lifeline pipe that
+only the sweep writes to, and ends the worker at once, in the middle of a run too.
+(The kernel's parent-death signal would not do: a worker's parent is the fork server,
+which lives on as long as any worker does.)
 """
 from __future__ import annotations
 
 import multiprocessing
+import os
 import signal
+import threading
 from collections import deque
 from dataclasses import dataclass, field
 from multiprocessing.connection import wait
@@ -42,9 +53,25 @@ def died(exitcode: int | None) -> Row:
     return Row(ERROR, f"the worker process died ({how}) during this run")
 
 
-def _serve(conn, job, runner: Runner) -> None:
+#: a worker's exit code when its sweep is gone (nobody reads it: the sweep is dead)
+ORPHANED = 3
+
+
+def _watch(lifeline) -> None:
+    """End this worker when the sweep is gone: its lifeline reads EOF only when the sweep's end closes."""
+    try:
+        lifeline.recv_bytes()
+    except (EOFError, OSError):
+        pass
+    os._exit(ORPHANED)  # at once, in the middle of a run: nothing of the worker's is worth keeping
+
+
+def _serve(conn, lifeline, job, runner: Runner, own_session: bool = True) -> None:
     """A worker's loop: a task in, its row out, until told to stop or the sweep is gone."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the sweep's to handle
+    if own_session and hasattr(os, "setsid"):
+        os.setsid()  # a CPU share of its own (see the module); a fork server's child never leads a group
+    threading.Thread(target=_watch, args=(lifeline,), daemon=True, name="lifeline").start()
     while True:
         try:
             task = conn.recv()
@@ -75,18 +102,21 @@ class _Worker:
 
 
 class LocalBackend:
-    """Runs on ``jobs`` worker processes of this machine (``runner``: what a worker calls per run)."""
+    """Runs on ``jobs`` worker processes of this machine (``runner``: what a worker calls per run).
 
-    def __init__(self, jobs: int, runner: Runner = run_row) -> None:
-        self.jobs, self.runner = max(1, jobs), runner
+    ``own_session=False`` keeps the workers in this process's session (and its CPU share: see the module).
+    """
+
+    def __init__(self, jobs: int, runner: Runner = run_row, own_session: bool = True) -> None:
+        self.jobs, self.runner, self.own_session = max(1, jobs), runner, own_session
         self.description = f"{self.jobs} worker process{'es' if self.jobs != 1 else ''}"
         self._ctx = multiprocessing.get_context("forkserver")
         self._ctx.set_forkserver_preload(["scarab.sweep.work"])
 
     def _start(self, job) -> _Worker:
         mine, theirs = self._ctx.Pipe()
-        process = self._ctx.Process(target=_serve, args=(theirs, job, self.runner), daemon=True,
-                                    name="scarab-sweep-worker")
+        process = self._ctx.Process(target=_serve, args=(theirs, self._lifeline[0], job, self.runner, self.own_session),
+                                    daemon=True, name="scarab-sweep-worker")
         process.start()
         theirs.close()  # the worker holds the other end alone: when it dies, this end reads EOF
         return _Worker(process, mine)
@@ -97,8 +127,11 @@ class LocalBackend:
         Whatever stops it (Ctrl-C, an error in ``done``), the workers are stopped before it returns.
         """
         pending = deque(tasks)
-        workers = [self._start(job) for _ in range(min(self.jobs, len(pending)))]
+        # the workers' lifeline: its reading end goes to each, this process alone holds the writing end
+        self._lifeline = self._ctx.Pipe(duplex=False)
+        workers: list[_Worker] = []
         try:
+            workers += [self._start(job) for _ in range(min(self.jobs, len(pending)))]
             for w in workers:
                 self._fill(w, pending, job)
             while any(w.tasks for w in workers):
@@ -119,7 +152,11 @@ class LocalBackend:
         except BaseException:
             _stop(workers, force=True)
             raise
-        _stop(workers, force=False)
+        else:
+            _stop(workers, force=False)
+        finally:
+            for end in self._lifeline:
+                end.close()
 
     def _fill(self, w: _Worker, pending: deque, job) -> None:
         """Send ``w`` runs until it has DEPTH, or the word to stop when it has none and none are left."""
@@ -177,4 +214,4 @@ def _stop(workers: list[_Worker], force: bool) -> None:
         w.conn.close()
 
 
-__all__ = ["DEPTH", "Done", "LocalBackend", "Task", "died"]
+__all__ = ["DEPTH", "Done", "LocalBackend", "ORPHANED", "Task", "died"]
