@@ -2,14 +2,22 @@
 
 The runs: the wanderer in the obstacle arena for 60 simulated seconds without a
 contact (as ``tests/scenarios/wanderer_arena.yaml`` has it), RUNS (60) seeds.  Each
-round makes the same runs four ways, in turn, so that a busy spell of this shared
+round makes the same runs five ways, in turn, so that a busy spell of this shared
 machine falls on all of them alike:
 
 * ``loop``: ``run_row`` on each case in this process, one after the other: the baseline;
 * ``jobs 1``, ``jobs 2``: ``run_sweep`` on ``LocalBackend(1)`` and ``(2)``: the workers
-  started, the job shipped, every row written and synced, the workers stopped;
+  started (each in a session of its own), the job shipped, every row written and
+  synced, the workers stopped;
+* ``jobs 2, one session``: the same with the workers in this process's session
+  (``own_session=False``), as they were before: all of them one CPU share;
 * ``ray``: ``run_sweep`` on ``RayBackend`` with 2 actors, on a local Ray started once
   before the rounds (``ray.init(num_cpus=2)``; its start-up is reported apart).
+  ``--no-ray`` leaves it out.
+
+``--load N`` starts N processes that only spin, in a session of their own, for the
+whole bench: a stand-in for another user's busy command (a test suite) that this
+shared machine may or may not have at the time.
 
 Wall time: of the whole sweep (start-up included), and runs per second once running
 (from the first row to the last).  CPU time, which the other users of the machine do
@@ -22,7 +30,7 @@ aside, sending runs, writing rows).  The load: the machine's busy CPU time
 what the cores did besides: the other users' work, and Ray's processes.  Medians over
 ROUNDS (5).
 
-Usage: ``python bench/sweep.py [--runs 60] [--rounds 5] [--duration 60]``.
+Usage: ``python bench/sweep.py [--runs 60] [--rounds 5] [--duration 60] [--load N] [--no-ray]``.
 """
 from __future__ import annotations
 
@@ -32,6 +40,7 @@ import logging
 import os
 import platform
 import statistics
+import subprocess
 import sys
 import tempfile
 import time
@@ -44,6 +53,8 @@ sys.path.insert(0, str(ROOT))
 from scarab.sweep import LocalBackend, RayBackend, parse_sweep, prepare, run_row, run_sweep  # noqa: E402
 from scarab.sweep.work import Row  # noqa: E402
 
+#: a round is quiet when, in each way, the rest of the machine used less than this many cores
+QUIET = 0.25
 CPU_DIR = os.environ.setdefault("SCARAB_BENCH_CPU_DIR", tempfile.mkdtemp(prefix="sweep-bench-"))
 
 
@@ -138,52 +149,81 @@ def main() -> int:
     ap.add_argument("--runs", type=int, default=60)
     ap.add_argument("--rounds", type=int, default=5)
     ap.add_argument("--duration", type=float, default=60.0)
+    ap.add_argument("--load", type=int, default=0, help="spinning processes in a session of their own")
+    ap.add_argument("--no-ray", action="store_true", help="leave Ray out")
     args = ap.parse_args()
     plan = prepare(parse_sweep(f"spec: {ROOT}/specs/wanderer.yaml\nworlds: [{ROOT}/worlds/arena.yaml]\n"
                                f"seeds: {args.runs}\nduration: {args.duration}\n"
                                "expect: [{contacts: {max: 0}}]\nfigures: [distance_mm, contacts]\n"))
-    import ray
-    import ray.cloudpickle
-
-    t = time.perf_counter()
-    ray.init(num_cpus=2, include_dashboard=False, logging_level=logging.WARNING, log_to_driver=False)
-    ray_start = time.perf_counter() - t
-    time.sleep(2.0)  # let its start settle, then what its processes use while no sweep runs
-    before, t0 = tree_cpu(), time.perf_counter()
-    time.sleep(3.0)
-    after = tree_cpu()
-    ray_idle = sum(c - before[p] for p, c in after.items() if p in before) / (time.perf_counter() - t0)
-    ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the actors get `measured` by value
     ways = {"loop": None, "jobs 1": LocalBackend(1, measured), "jobs 2": LocalBackend(2, measured),
-            "ray": RayBackend("auto", 2, measured)}
+            "jobs 2, one session": LocalBackend(2, measured, own_session=False)}
+    note = ""
+    if not args.no_ray:
+        import ray
+        import ray.cloudpickle
+
+        t = time.perf_counter()
+        ray.init(num_cpus=2, include_dashboard=False, logging_level=logging.WARNING, log_to_driver=False)
+        ray_start = time.perf_counter() - t
+        time.sleep(2.0)  # let its start settle, then what its processes use while no sweep runs
+        before, t0 = tree_cpu(), time.perf_counter()
+        time.sleep(3.0)
+        after = tree_cpu()
+        ray_idle = sum(c - before[p] for p, c in after.items() if p in before) / (time.perf_counter() - t0)
+        ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the actors get `measured` by value
+        ways["ray"] = RayBackend("auto", 2, measured)
+        note = f"; ray.init took {ray_start:.2f} s; Ray's processes use {ray_idle:.3f} cores while idle"
+    spinners = [subprocess.Popen([sys.executable, "-c", "while True: pass"], start_new_session=True)
+                for _ in range(args.load)]
     print(f"Python {platform.python_version()}, {os.cpu_count()} cores, {len(plan.runs)} runs of "
-          f"{args.duration:g} s (wanderer, arena) a way, {args.rounds} rounds; ray.init took {ray_start:.2f} s; "
-          f"Ray's processes use {ray_idle:.3f} cores while idle", flush=True)
+          f"{args.duration:g} s (wanderer, arena) a way, {args.rounds} rounds, {args.load} spinning "
+          f"processes beside{note}", flush=True)
     run_row(plan.job.templates[0], plan.job.figures)  # warm this process's imports
     got: dict[str, list[dict]] = {w: [] for w in ways}
-    with tempfile.TemporaryDirectory() as out_dir:
-        for r in range(args.rounds):
-            load = os.getloadavg()[0]
-            line = []
-            for name, backend in ways.items():
-                f = one_way(name, plan, out_dir, backend)
-                got[name].append(f)
-                line.append(f"{name} {f['wall']:.2f} s (the runs got {f['got']:.2f} cores, the rest "
-                            f"{f['rest']:.2f})")
-            print(f"round {r + 1}, load average {load:.2f}: " + "; ".join(line), flush=True)
-    ray.shutdown()
+    try:
+        with tempfile.TemporaryDirectory() as out_dir:
+            for r in range(args.rounds):
+                load = os.getloadavg()[0]
+                line = []
+                for name, backend in ways.items():
+                    f = one_way(name, plan, out_dir, backend)
+                    got[name].append(f)
+                    line.append(f"{name} {f['wall']:.2f} s (the runs got {f['got']:.2f} cores, the rest "
+                                f"{f['rest']:.2f})")
+                print(f"round {r + 1}, load average {load:.2f}: " + "; ".join(line), flush=True)
+    finally:
+        for p in spinners:
+            p.kill()
+            p.wait()
+    if "ray" in ways:
+        ray.shutdown()
     med = {w: {k: statistics.median(f[k] for f in fs) for k in fs[0]} for w, fs in got.items()}
     base = med["loop"]
     print()
-    print("| way | wall s | runs/s | runs/s once running | speed-up once running | cores the runs got | "
+    # each round's loop against the same round's way: the ratios of runs made in the same spell of the machine
+    speedup = {w: statistics.median(got["loop"][i]["wall"] / f["wall"] for i, f in enumerate(fs))
+               for w, fs in got.items()}
+    print("| way | wall s | runs/s | speed-up (wall) | runs/s once running | speed-up once running | cores the runs got | "
           "the rest of the machine (cores) | CPU ms a run | besides, in the workers | in the driver | "
           "first row after (s) | workers' CPU s before their first run |")
-    print("|---|" + "---:|" * 11)
+    print("|---|" + "---:|" * 12)
     for w, m in med.items():
-        print(f"| {w} | {m['wall']:.2f} | {m['rate']:.1f} | {m['steady']:.1f} | {m['steady'] / base['steady']:.2f}x | "
+        print(f"| {w} | {m['wall']:.2f} | {m['rate']:.1f} | {speedup[w]:.2f}x | {m['steady']:.1f} | "
+              f"{m['steady'] / base['steady']:.2f}x | "
               f"{m['got']:.2f} | {m['rest']:.2f} | {m['run_ms']:.1f} | {m['besides_ms']:.2f} | {m['driver_ms']:.2f} | "
               f"{m['first']:.2f} | {m['start']:.2f} |")
-    for w in ("jobs 1", "jobs 2", "ray"):
+    # rounds in which the rest of the machine left both cores to the runs, whichever way they were made
+    quiet = [i for i in range(args.rounds) if all(got[w][i]["rest"] < QUIET for w in ways)]
+    if quiet:
+        print(f"{len(quiet)} of {args.rounds} rounds quiet (the rest of the machine under {QUIET} cores in each "
+              "way): speed-up (wall) in them, median " + ", ".join(
+                  f"{w} {statistics.median(got['loop'][i]['wall'] / got[w][i]['wall'] for i in quiet):.2f}x"
+                  for w in ways if w != "loop"))
+    else:
+        print(f"no round was quiet (the rest of the machine under {QUIET} cores in each way)")
+    for w in ways:
+        if w == "loop":
+            continue
         over = med[w]["besides_ms"] + med[w]["driver_ms"]
         print(f"{w}: CPU besides the runs {over:.2f} ms a run, {over / base['run_ms']:.1%} of a "
               f"{args.duration:g}-s run's {base['run_ms']:.1f} ms")

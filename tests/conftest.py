@@ -2,6 +2,8 @@
 from __future__ import annotations
 
 import os
+import pty
+import subprocess
 import sys
 import textwrap
 
@@ -22,6 +24,28 @@ def _plan_cache(tmp_path_factory):
     """Every ``scarab run`` of the tests, in this process and its children, caches plans
     in a directory of the session's own, never in the user's cache."""
     os.environ["SCARAB_CACHE_DIR"] = str(tmp_path_factory.mktemp("plan-cache"))
+
+
+@pytest.fixture
+def on_terminal():
+    """Run a command on a terminal of its own (a pty); its exit code and all it wrote, when it ends."""
+    def run(args: list[str], cwd: str, columns: int = 100, timeout: float = 120) -> tuple[int, str]:
+        main, child = pty.openpty()
+        proc = subprocess.Popen(args, cwd=cwd, stdin=child, stdout=child, stderr=child,
+                                env={**os.environ, "COLUMNS": str(columns), "TERM": "xterm"})
+        os.close(child)
+        out = b""
+        while True:
+            try:
+                chunk = os.read(main, 4096)
+            except OSError:  # the child closed the terminal
+                break
+            if not chunk:
+                break
+            out += chunk
+        os.close(main)
+        return proc.wait(timeout=timeout), out.decode(errors="replace")
+    return run
 
 
 @pytest.fixture

@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import os
-import pty
 import re
 import subprocess
 import sys
@@ -100,24 +99,10 @@ def test_a_seed_for_every_scenario():
     assert "[120 s simulated, seed 5, in " in a.stdout and "[120 s simulated, seed 2, in " in b.stdout
 
 
-def test_a_terminal_gets_a_progress_bar():
-    main, child = pty.openpty()
-    proc = subprocess.Popen([sys.executable, "-m", "scarab", "test", "tests/scenarios/fsm_square.yaml",
-                             "tests/scenarios/click_counter.yaml"], cwd=ROOT, stdin=child, stdout=child,
-                            stderr=child, env={**os.environ, "COLUMNS": "100", "TERM": "xterm"})
-    os.close(child)
-    out = b""
-    while True:
-        try:
-            chunk = os.read(main, 4096)
-        except OSError:  # the child closed the terminal
-            break
-        if not chunk:
-            break
-        out += chunk
-    os.close(main)
-    assert proc.wait(timeout=60) == 0
-    text = out.decode(errors="replace")
+def test_a_terminal_gets_a_progress_bar(on_terminal):
+    code, text = on_terminal([sys.executable, "-m", "scarab", "test", "tests/scenarios/fsm_square.yaml",
+                              "tests/scenarios/click_counter.yaml"], ROOT, timeout=60)
+    assert code == 0
     # expect: the bar is drawn (and removed at the end), the lines are printed above it
     assert "scenarios" in text and "\x1b[?25l" in text
     assert "PASS tests/scenarios/fsm_square.yaml" in text and "2 passed" in text

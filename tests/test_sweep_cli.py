@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import os
-import pty
 import re
 import signal
 import struct
@@ -213,26 +212,11 @@ def test_ctrl_c_stops_the_workers_and_keeps_what_finished(tmp_path):
     assert again.returncode == 1 and len(rows(out)) == 60 == len(set(rows(out)))
 
 
-def test_a_terminal_gets_a_progress_bar(tmp_path):
+def test_a_terminal_gets_a_progress_bar(tmp_path, on_terminal):
     sweep = tmp_path / "long.yaml"
     sweep.write_text(LONG.replace("seeds: 15", "seeds: 6"))
-    main, child = pty.openpty()
-    proc = subprocess.Popen([sys.executable, "-m", "scarab", "sweep", str(sweep), "-j", "2"], cwd=tmp_path,
-                            stdin=child, stdout=child, stderr=child,
-                            env={**os.environ, "COLUMNS": "120", "TERM": "xterm"})
-    os.close(child)
-    out = b""
-    while True:
-        try:
-            chunk = os.read(main, 4096)
-        except OSError:  # the child closed the terminal
-            break
-        if not chunk:
-            break
-        out += chunk
-    os.close(main)
-    assert proc.wait(timeout=120) == 1
-    text = out.decode(errors="replace")
+    code, text = on_terminal([sys.executable, "-m", "scarab", "sweep", str(sweep), "-j", "2"], tmp_path, columns=120)
+    assert code == 1
     assert "\x1b[?25l" in text  # a bar was drawn (the cursor hidden under it), and is gone at the end
     plain = re.sub(r"\x1b\[[0-9;?]*[a-zA-Z]", "", text)
     assert re.search(r" \d+/24 runs [0-9.]+ runs/s \d+ not passed \d+:\d\d:\d\d", plain), plain
