@@ -221,14 +221,24 @@ def replay(log: str, check_outputs: bool = typer.Option(False, "--check", help="
 def plot(log: str = typer.Argument(..., help="a run's log, or a sweep's results (.csv, .parquet)"),
          output: str = typer.Option("run.png", "-o", "--output", help="picture to write (.png, .svg, .pdf)"),
          size: Optional[str] = typer.Option(None, "--size", help="width x height in pixels (default: 1000 wide, as "
-                                                                  "tall as the map; a sweep's results: 1000x600)"),
+                                                                  "tall as the map; a sweep's results: 900x500)"),
          graph: bool = typer.Option(False, "--graph", help="draw the controller's graph under the map (needs Graphviz)"),
          figure: Optional[str] = typer.Option(None, "--figure", metavar="NAME",
                                               help="a sweep's results: draw this figure's mean (default: the share passing)")):
     """Draw a recorded run (the map, the paths, contacts), or a sweep's results (docs/sweeps.md)."""
-    from .plot import plot_file
+    if log.endswith((".csv", ".parquet")):
+        if graph:
+            raise UsageError("--graph draws a run's controller under its map: a sweep's results have no map")
+        from .sweep_plot import plot_results
 
-    for note in plot_file(log, output, size, graph, figure):
+        notes = plot_results(log, output, size, figure)
+    else:
+        if figure is not None:
+            raise UsageError(f"--figure is for a sweep's results (.csv, .parquet), not a run's log ({log})")
+        from .plot import plot_log
+
+        notes = plot_log(log, output, size, graph)
+    for note in notes:
         _err(f"note: {note}")
     typer.echo(f"wrote {output}")
 

@@ -1,6 +1,6 @@
 """``scarab plot LOG``: a picture of a recorded run (matplotlib, no display needed).
 
-A sweep's results (``.csv``, ``.parquet``) are drawn by ``sweep_plot.py`` (``plot_file``
+A sweep's results (``.csv``, ``.parquet``) are drawn by ``sweep_plot.py`` (the command
 picks by the file's kind).
 
 The map is drawn in the world's frame when the log has the simulator's world (walls,
@@ -363,16 +363,3 @@ def save_figure(fig, output: str, fmt: str) -> None:
         raise PlotError(f"cannot write {output}: {exc.strerror or exc}") from None
     os.replace(tmp, output)
 
-
-def plot_file(path: str, output: str, size: str | None = None, graph: bool = False,
-              figure_name: str | None = None) -> list[str]:
-    """Draw a file by its kind: a sweep's results (``.csv``, ``.parquet``), else a run's log; its notes."""
-    if path.endswith((".csv", ".parquet")):
-        if graph:
-            raise UsageError("--graph draws a run's controller under its map: a sweep's results have no map")
-        from .sweep_plot import plot_results
-
-        return plot_results(path, output, size, figure_name)
-    if figure_name is not None:
-        raise UsageError(f"--figure is for a sweep's results (.csv, .parquet), not a run's log ({path})")
-    return plot_log(path, output, size, graph)
