@@ -197,11 +197,35 @@ class Expect(_Strict):
         return getattr(self, self.kind)
 
 
-class Scenario(_Strict):
-    """A whole scenario file; :func:`load_scenario` reads one (docs/scenarios.md)."""
+class FileModel(_Strict):
+    """A model read from a YAML file: its name, and what says where in the file a value was written."""
 
     name: Optional[str] = None
     description: Optional[str] = None
+
+    _root: yaml.Node | None = PrivateAttr(None)
+    _path: str = PrivateAttr("<file>")
+    _text: str | None = PrivateAttr(None)
+
+    @property
+    def path(self) -> str:
+        """The file this came from (``<scenario>``, ``<sweep>`` when built in Python)."""
+        return self._path
+
+    @property
+    def label(self) -> str:
+        """The name to print: ``name:``, else the file's stem."""
+        return self.name or Path(self._path).stem
+
+    def file(self, relative: str) -> str:
+        """A path of the file's, relative to the file's directory."""
+        base = Path(self._path).parent if self._root is not None else Path(".")
+        return str(base / relative)
+
+
+class Scenario(FileModel):
+    """A whole scenario file; :func:`load_scenario` reads one (docs/scenarios.md)."""
+
     spec: Optional[str] = None
     plan: Optional[str] = None
     world: Optional[str] = None
@@ -213,30 +237,13 @@ class Scenario(_Strict):
     expect: list[Expect] = Field(min_length=1)
 
     _duration = field_validator("duration", mode="before")(seconds)
-    _root: yaml.Node | None = PrivateAttr(None)
     _path: str = PrivateAttr("<scenario>")
-    _text: str | None = PrivateAttr(None)
 
     @model_validator(mode="after")
     def _spec_or_plan(self) -> "Scenario":
         if (self.spec is None) == (self.plan is None):
             raise ValueError("a scenario needs exactly one of spec (a .yaml spec) or plan (a .plan.json)")
         return self
-
-    @property
-    def path(self) -> str:
-        """The file this scenario came from (``<scenario>`` when built in Python)."""
-        return self._path
-
-    @property
-    def label(self) -> str:
-        """The name to print: ``name:``, else the file's stem."""
-        return self.name or Path(self._path).stem
-
-    def file(self, relative: str) -> str:
-        """A path of the scenario, relative to the scenario file's directory."""
-        base = Path(self._path).parent if self._root is not None else Path(".")
-        return str(base / relative)
 
     def error(self, loc: tuple, message: str, *, key: bool = False) -> ScenarioError:
         """A ScenarioError located at ``loc`` (keys and indices) in the file this came from."""
@@ -361,6 +368,6 @@ def load_scenario(path: str | Path) -> Scenario:
     return parse_scenario(text, str(path))
 
 
-__all__ = ["Bounds", "Expect", "FieldPath", "InputEvent", "Instant", "KINDS", "Near", "Reach",
+__all__ = ["Bounds", "Expect", "FieldPath", "FileModel", "InputEvent", "Instant", "KINDS", "Near", "Reach",
            "SIGNAL_TESTS", "Scenario", "ScenarioError", "SignalCheck", "StartPose", "WallGaps",
            "WallsMapped", "load_scenario", "parse_scenario", "scenario_from", "seconds", "validate_located"]

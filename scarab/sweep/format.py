@@ -12,10 +12,9 @@ from decimal import Decimal
 from pathlib import Path
 from typing import Any, Optional, Union
 
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, field_validator
 
-from ..scenario.format import Expect, ScenarioError, seconds, validate_located
+from ..scenario.format import Expect, FileModel, ScenarioError, seconds, validate_located
 from ..sim.errors import find_node, load_mapping, node_span
 
 Scalar = Union[bool, int, float, str]
@@ -67,11 +66,9 @@ class SeedRange(_Strict):
     to: int
 
 
-class Sweep(_Strict):
+class Sweep(FileModel):
     """A whole sweep file; :func:`load_sweep` reads one (docs/sweeps.md)."""
 
-    name: Optional[str] = None
-    description: Optional[str] = None
     scenario: Optional[str] = None
     spec: Optional[str] = None
     params: dict[str, Union[Range, list[Scalar], Scalar]] = Field(default_factory=dict)
@@ -82,24 +79,7 @@ class Sweep(_Strict):
     figures: Optional[list[str]] = Field(None, min_length=1)
 
     _duration = field_validator("duration", mode="before")(seconds)
-    _root: yaml.Node | None = PrivateAttr(None)
     _path: str = PrivateAttr("<sweep>")
-    _text: str | None = PrivateAttr(None)
-
-    @property
-    def path(self) -> str:
-        """The file this sweep came from."""
-        return self._path
-
-    @property
-    def label(self) -> str:
-        """The name to print: ``name:``, else the file's stem."""
-        return self.name or Path(self._path).stem
-
-    def file(self, relative: str) -> str:
-        """A path of the sweep, relative to the sweep file's directory."""
-        base = Path(self._path).parent if self._root is not None else Path(".")
-        return str(base / relative)
 
     def error(self, loc: tuple, message: str, *, key: bool = False, cause: str | None = None) -> SweepError:
         """A SweepError located at ``loc`` (keys and indices) in the sweep file (``cause``: printed under it)."""
