@@ -348,6 +348,9 @@ class WallsMapped(Check):
 class WallGaps(WallsMapped):
     """The holes in the final ``obstacles`` value along the walls it mapped (``walls.py`` defines them)."""
 
+    def figure_keys(self) -> tuple[str, ...]:
+        return (self.key, self.key + "_mm")
+
     def finish(self, view: RunView) -> Outcome:
         b = self.body
         gaps = wall_gaps(view.world, to_world(list(self.value), view.starts[self.robot]), b.within, b.spacing,
