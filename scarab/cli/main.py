@@ -1,4 +1,4 @@
-"""The ``scarab`` command line: check, lint, graph, run, replay, plot, schema, sim, test, calibrate."""
+"""The ``scarab`` command line: check, lint, graph, run, replay, plot, schema, sim, test, calibrate, sweep."""
 from __future__ import annotations
 
 import json
@@ -10,7 +10,7 @@ import typer
 from typer.core import TyperCommand
 
 from ..errors import UsageError
-from . import calibrate, test
+from . import calibrate, sweep, test
 from .common import parse_params as _params
 from .exits import EXIT_FAILED, guarded, reports
 
@@ -218,13 +218,27 @@ def replay(log: str, check_outputs: bool = typer.Option(False, "--check", help="
 
 
 @command()
-def plot(log: str, output: str = typer.Option("run.png", "-o", "--output", help="picture to write (.png, .svg, .pdf)"),
-         size: Optional[str] = typer.Option(None, "--size", help="width x height in pixels (default: 1000 wide, as tall as the map)"),
-         graph: bool = typer.Option(False, "--graph", help="draw the controller's graph under the map (needs Graphviz)")):
-    """Draw a recorded run: the map, the true and the odometry paths, contacts, start and end."""
-    from .plot import plot_log
+def plot(log: str = typer.Argument(..., help="a run's log, or a sweep's results (.csv, .parquet)"),
+         output: str = typer.Option("run.png", "-o", "--output", help="picture to write (.png, .svg, .pdf)"),
+         size: Optional[str] = typer.Option(None, "--size", help="width x height in pixels (default: 1000 wide, as "
+                                                                  "tall as the map; a sweep's results: 900x500)"),
+         graph: bool = typer.Option(False, "--graph", help="draw the controller's graph under the map (needs Graphviz)"),
+         figure: Optional[str] = typer.Option(None, "--figure", metavar="NAME",
+                                              help="a sweep's results: draw this figure's mean (default: the share passing)")):
+    """Draw a recorded run (the map, the paths, contacts), or a sweep's results (docs/sweeps.md)."""
+    if log.endswith((".csv", ".parquet")):
+        if graph:
+            raise UsageError("--graph draws a run's controller under its map: a sweep's results have no map")
+        from .sweep_plot import plot_results
 
-    for note in plot_log(log, output, size, graph):
+        notes = plot_results(log, output, size, figure)
+    else:
+        if figure is not None:
+            raise UsageError(f"--figure is for a sweep's results (.csv, .parquet), not a run's log ({log})")
+        from .plot import plot_log
+
+        notes = plot_log(log, output, size, graph)
+    for note in notes:
         _err(f"note: {note}")
     typer.echo(f"wrote {output}")
 
@@ -243,6 +257,7 @@ def _mount_sim() -> None:
 _mount_sim()
 test.mount(command)  # scarab test: scenarios (docs/scenarios.md), in a module of its own
 calibrate.mount(command)  # scarab calibrate: the IR calibrator (docs/calibration.md)
+sweep.mount(command)  # scarab sweep: many runs across params, worlds, seeds (docs/sweeps.md)
 
 
 def main() -> None:

@@ -9,7 +9,7 @@ when the scenario becomes a case (``scarab.scenario.case``).
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Literal, Optional, Union, get_args
+from typing import Any, Literal, Optional, TypeVar, Union, get_args
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError, field_validator, model_validator
@@ -19,6 +19,7 @@ from ..compiler.schema import parse_duration
 from ..sim.errors import WorldError, find_node, load_mapping, node_span
 
 Point = tuple[float, float]
+M = TypeVar("M", bound=BaseModel)
 #: a record field name, a tuple or list index, or a path of them
 FieldPath = Union[str, int, list[Union[str, int]]]
 
@@ -31,13 +32,13 @@ class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
 
-def _seconds(value: Any) -> Any:
+def seconds(value: Any) -> Any:
     """A duration as seconds: a number, or text such as ``600s``, ``10min``, ``500ms``."""
     if isinstance(value, str):
-        seconds = parse_duration(value)
-        if seconds is None:
+        parsed = parse_duration(value)
+        if parsed is None:
             raise ValueError(f"'{value}' is not a duration: write seconds (600) or 600s, 10min, 500ms")
-        return seconds
+        return parsed
     return value
 
 
@@ -98,7 +99,7 @@ class Reach(_Strict):
     by: Optional[float] = None
     frame: Literal["world", "map"] = "world"
 
-    _by = field_validator("by", mode="before")(_seconds)
+    _by = field_validator("by", mode="before")(seconds)
 
 
 class Near(_Strict):
@@ -110,7 +111,7 @@ class Near(_Strict):
     when: Optional[Instant] = None
     frame: Literal["world", "map"] = "world"
 
-    _at = field_validator("at", mode="before")(_seconds)
+    _at = field_validator("at", mode="before")(seconds)
 
     @model_validator(mode="after")
     def _one_moment(self) -> "Near":
@@ -196,11 +197,35 @@ class Expect(_Strict):
         return getattr(self, self.kind)
 
 
-class Scenario(_Strict):
-    """A whole scenario file; :func:`load_scenario` reads one (docs/scenarios.md)."""
+class FileModel(_Strict):
+    """A model read from a YAML file: its name, and what says where in the file a value was written."""
 
     name: Optional[str] = None
     description: Optional[str] = None
+
+    _root: yaml.Node | None = PrivateAttr(None)
+    _path: str = PrivateAttr("<file>")
+    _text: str | None = PrivateAttr(None)
+
+    @property
+    def path(self) -> str:
+        """The file this came from (``<scenario>``, ``<sweep>`` when built in Python)."""
+        return self._path
+
+    @property
+    def label(self) -> str:
+        """The name to print: ``name:``, else the file's stem."""
+        return self.name or Path(self._path).stem
+
+    def file(self, relative: str) -> str:
+        """A path of the file's, relative to the file's directory."""
+        base = Path(self._path).parent if self._root is not None else Path(".")
+        return str(base / relative)
+
+
+class Scenario(FileModel):
+    """A whole scenario file; :func:`load_scenario` reads one (docs/scenarios.md)."""
+
     spec: Optional[str] = None
     plan: Optional[str] = None
     world: Optional[str] = None
@@ -211,31 +236,14 @@ class Scenario(_Strict):
     inputs: Union[str, list[InputEvent]] = Field(default_factory=list)
     expect: list[Expect] = Field(min_length=1)
 
-    _duration = field_validator("duration", mode="before")(_seconds)
-    _root: yaml.Node | None = PrivateAttr(None)
+    _duration = field_validator("duration", mode="before")(seconds)
     _path: str = PrivateAttr("<scenario>")
-    _text: str | None = PrivateAttr(None)
 
     @model_validator(mode="after")
     def _spec_or_plan(self) -> "Scenario":
         if (self.spec is None) == (self.plan is None):
             raise ValueError("a scenario needs exactly one of spec (a .yaml spec) or plan (a .plan.json)")
         return self
-
-    @property
-    def path(self) -> str:
-        """The file this scenario came from (``<scenario>`` when built in Python)."""
-        return self._path
-
-    @property
-    def label(self) -> str:
-        """The name to print: ``name:``, else the file's stem."""
-        return self.name or Path(self._path).stem
-
-    def file(self, relative: str) -> str:
-        """A path of the scenario, relative to the scenario file's directory."""
-        base = Path(self._path).parent if self._root is not None else Path(".")
-        return str(base / relative)
 
     def error(self, loc: tuple, message: str, *, key: bool = False) -> ScenarioError:
         """A ScenarioError located at ``loc`` (keys and indices) in the file this came from."""
@@ -259,9 +267,9 @@ def _doc_loc(data: Any, err: dict) -> tuple:
     return tuple(kept)
 
 
-def _model_at(loc: tuple) -> type[BaseModel] | None:
-    """The model class whose fields are written at ``loc`` (keys and indices) in a scenario."""
-    model: type[BaseModel] | None = Scenario
+def _model_at(top: type[BaseModel], loc: tuple) -> type[BaseModel] | None:
+    """The model class whose fields are written at ``loc`` (keys and indices) in a ``top`` document."""
+    model: type[BaseModel] | None = top
     for part in loc:
         if isinstance(part, int):
             continue
@@ -281,19 +289,19 @@ def _where(loc: tuple) -> str:
     return "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in loc).lstrip(".")
 
 
-def _describe(err: dict, loc: tuple) -> tuple[str, tuple, bool]:
+def _describe(top: type[BaseModel], err: dict, loc: tuple, what: str) -> tuple[str, tuple, bool]:
     """A message for one pydantic error, the location to point at, and whether that is a key."""
     where, parent = _where(loc), _where(loc[:-1])
     kind = err["type"]
     if kind == "extra_forbidden":
-        model = _model_at(loc[:-1])
+        model = _model_at(top, loc[:-1])
         hint = did_you_mean(str(loc[-1]), model.model_fields) if model is not None else None
         return (f"unknown field '{loc[-1]}'" + (f" in {parent}" if parent else "")
                 + (f": {hint}" if hint else "")), loc, True
     if kind == "missing" and isinstance(loc[-1], int):
         return f"{parent}: item {loc[-1]} is missing (a point is [x, y])", loc[:-1], False
     if kind == "missing":
-        return f"missing field '{loc[-1]}' in {parent or 'the scenario'}", loc[:-1], False
+        return f"missing field '{loc[-1]}' in {parent or what}", loc[:-1], False
     msg = err["msg"].removeprefix("Value error, ")
     return (f"{where}: {msg}" if where else msg), loc, False
 
@@ -331,12 +339,23 @@ def scenario_from(data: Any, root: yaml.Node | None = None, path: str = "<scenar
     Raises:
         ScenarioError: located in ``root`` when given.
     """
+    return validate_located(Scenario, data, root, path, text, ScenarioError, "the scenario")
+
+
+def validate_located(model: type[M], data: Any, root: yaml.Node | None, path: str, text: str | None,
+                     error: type[WorldError], what: str) -> M:
+    """``model`` validated from a YAML document's data, or ``error`` at the first problem's line and column.
+
+    Args:
+        root: the document's composed nodes (None: the data was built in Python, no location).
+        what: the document in words, for a field missing at its top (``the scenario``).
+    """
     try:
-        return Scenario.model_validate(data)
+        return model.model_validate(data)
     except ValidationError as exc:
-        message, loc, at_key = _describe(*_first(data, exc.errors()))
+        message, loc, at_key = _describe(model, *_first(data, exc.errors()), what)
         span = node_span(find_node(root, loc, key=at_key), path) if root is not None else None
-        raise ScenarioError(message, span, text) from None
+        raise error(message, span, text) from None
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -349,6 +368,6 @@ def load_scenario(path: str | Path) -> Scenario:
     return parse_scenario(text, str(path))
 
 
-__all__ = ["Bounds", "Expect", "FieldPath", "InputEvent", "Instant", "KINDS", "Near", "Reach", "SIGNAL_TESTS",
-           "Scenario", "ScenarioError", "SignalCheck", "StartPose", "WallGaps", "WallsMapped", "load_scenario",
-           "parse_scenario", "scenario_from"]
+__all__ = ["Bounds", "Expect", "FieldPath", "FileModel", "InputEvent", "Instant", "KINDS", "Near", "Reach",
+           "SIGNAL_TESTS", "Scenario", "ScenarioError", "SignalCheck", "StartPose", "WallGaps",
+           "WallsMapped", "load_scenario", "parse_scenario", "scenario_from", "seconds", "validate_located"]
