@@ -115,3 +115,18 @@ def test_the_checker_sees_lazy_imports(tmp_path):
     # expect: an import inside a function is found like one at the top
     src = ROOT / "cli" / "main.py"
     assert "scarab.compiler" in _imports(src)
+
+
+def test_the_readme_layout_names_every_part_of_the_package():
+    import re
+
+    readme = (ROOT.parent / "README.md").read_text(encoding="utf-8")
+    layout = readme[readme.index("## Layout"):]
+    layout = layout.split("\n## ")[0]
+    named = {m.rstrip("/") for m in re.findall(r"`([a-z_]+(?:\.py|/))`", layout)}
+    parts = {p.name.removesuffix(".py") if p.suffix == ".py" else p.name for p in ROOT.iterdir()
+             if (p.suffix == ".py" or (p.is_dir() and (p / "__init__.py").exists()))
+             and p.name not in ("__init__.py", "__main__.py")}
+    named = {n.removesuffix(".py") for n in named}
+    # expect: each module and package of scarab/ is in the README's layout paragraph
+    assert sorted(parts - named) == []
