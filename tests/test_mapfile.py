@@ -69,12 +69,20 @@ def test_the_saver_writes_at_each_5_s_of_the_run_clock_when_the_map_changed_and_
     program = Program(compile_file(spec_file(FED)).ir, constants={"": {"saved_map": [[1.0, 1.0]]}})
     saver = MapSaver(str(path), "obstacles")
     written = []
-    real_save = saver._save
+    real_fire, real_close = saver.fire, saver.close
 
-    def save():  # the file as each write leaves it, with the clock's time
-        real_save()
+    def fire(now):  # the file as each save leaves it, with the clock's time
+        out = real_fire(now)
+        writer = saver._writer
+        if writer is not None:
+            writer.join()  # the save is the writer thread's: wait for it here, to read the file
+        written.append((now, path.read_text()))
+        return out
+
+    def close(reason):
+        real_close(reason)
         written.append((engine.clock.now(), path.read_text()))
-    saver._save = save
+    saver.fire, saver.close = fire, close
     events = [(1.0, "seen", [(2.0, 2.0)]), (2.0, "seen", [(3.0, 3.0)]), (7.5, "seen", [(4.0, 4.0)]),
               (8.0, "seen", []), (21.0, "seen", [(5.0, 5.0)]), (21.5, "seen", [])]
     engine = Engine(Watched(program, ["obstacles"], saver.changed),
@@ -82,6 +90,45 @@ def test_the_saver_writes_at_each_5_s_of_the_run_clock_when_the_map_changed_and_
     engine.run()
     assert written == [(5.0, "1,1;2,2;3,3"), (10.0, "1,1;2,2;3,3;4,4"), (25.0, "1,1;2,2;3,3;4,4;5,5"),
                        (25.0, "1,1;2,2;3,3;4,4;5,5")]  # nothing new from 10 to 20: no write; the end's
+    assert saver.writes == 4
+
+
+def test_a_save_during_the_run_never_holds_up_the_controllers_thread(tmp_path, monkeypatch):
+    import threading
+
+    from scarab.runtime import mapfile
+
+    started, release, calls = threading.Event(), threading.Event(), []
+
+    def slow_write(path, points, yielding=False):  # a large map on a slow disk
+        calls.append((threading.current_thread().name, list(points), yielding))
+        started.set()
+        release.wait(10)
+    monkeypatch.setattr(mapfile, "write_map", slow_write)
+    saver = MapSaver(str(tmp_path / "m.txt"), "obstacles")
+    saver.changed(0.0, "obstacles", [(1.0, 1.0)])  # the start tick
+    saver.changed(1.0, "obstacles", [(1.0, 1.0), (2.0, 2.0)])
+    assert saver.next_due() == 5.0
+    assert saver.fire(5.0) == [] and started.wait(10)
+    # fire returned while the write still runs; a second save while it runs waits, the newest only
+    saver.changed(6.0, "obstacles", [(3.0, 3.0)])
+    saver.fire(10.0)
+    saver.changed(11.0, "obstacles", [(4.0, 4.0)])
+    saver.fire(15.0)
+    writer = saver._writer
+    release.set()
+    writer.join(10)  # it writes what waited: the newest value only
+    saver.close("duration")  # then the last value once more, in the closing thread
+    assert calls == [("map:" + str(tmp_path / "m.txt"), [(1.0, 1.0), (2.0, 2.0)], True),
+                     ("map:" + str(tmp_path / "m.txt"), [(4.0, 4.0)], True),
+                     ("MainThread", [(4.0, 4.0)], False)]
+
+
+def test_a_yielding_write_gives_the_same_text(tmp_path):
+    points = [(float(i), i / 3) for i in range(1234)]
+    write_map(str(tmp_path / "a"), points)
+    write_map(str(tmp_path / "b"), points, yielding=True)
+    assert (tmp_path / "a").read_text() == (tmp_path / "b").read_text()
 
 
 def test_map_then_mapro_round_trip_through_runs(tmp_path, spec_file):

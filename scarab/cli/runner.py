@@ -260,7 +260,8 @@ def run_spec(opts: RunOptions) -> int:
     sources.extend(links)
     if opts.dashboard:
         # first among the sources, so closed last: the robots get their stop before the page its goodbye
-        sources.insert(0, make_dashboard(program, plan, opts))
+        dashboard = make_dashboard(program, plan, opts)
+        sources.insert(0, dashboard)
     if not sources and given and opts.duration is None:
         raise UsageError("this spec reads inputs (" + ", ".join(sorted(given)) + ") but none are connected",
                          "give --inputs EVENTS.jsonl, --sim WORLD, or a robot (--serial PORT / --tcpip HOST:PORT)")
@@ -289,13 +290,13 @@ def run_spec(opts: RunOptions) -> int:
         from ..runtime.watch import find_signal
 
         saver = MapSaver(map_file, find_signal(plan, "obstacles"))
-        sources.append(saver)
+        sources.insert(0, saver)  # closed last: the robots get their stop before the map its last write
         watchers.setdefault(saver.signal, []).append(saver.changed)
     runs = Watched(program, list(watchers), _fan_out(watchers)) if watchers else program
     engine = Engine(runs, sources, clock, sinks, recorder, on_warning=lambda s, m: _err(f"warning: {s}: {m}"))
     program.on_fault = lambda f: (faults(f), engine.fault(f))
     if opts.dashboard:
-        engine.on_swap.append(lambda report: sources[0].swapped(report, engine.program))
+        engine.on_swap.append(lambda report: dashboard.swapped(report, engine.program))
     reloader = None
     if opts.watch:
         from .reload import Reloader

@@ -9,8 +9,9 @@ whenever a run is killed, the file holds either the old map or the new one, whol
 ``MapSaver`` is the source that keeps a ``--map`` file up to date: it is told each new
 value of the program's obstacle signal (``changed``, from ``Watched``), and writes the
 latest one at the next multiple of ``period`` seconds of the run's clock (on a virtual
-clock those are exact times, so a lockstep run writes the same files every time), and
-once more when the run ends.  Its writes produce no events, so a recording and its replay
+clock those are exact times, so a lockstep run writes the same files every time), in a
+thread of its own so that the controller never waits for a large map or a slow disk, and
+once more when the run ends (``scarab run`` closes it last, after the robots' stop).  Its writes produce no events, so a recording and its replay
 are the same with or without it.  A map that has not changed since its last write is
 not written again, and while nothing changes the saver schedules nothing, so a run on
 scripted inputs still ends when its inputs do.
@@ -19,6 +20,8 @@ from __future__ import annotations
 
 import math
 import os
+import threading
+import time
 from typing import Any, Iterable
 
 from ..errors import ScarabError
@@ -93,13 +96,31 @@ def check_writable(path: str) -> None:
                            hint="--mapro FILE reads a map without writing it")
 
 
-def write_map(path: str, points: Iterable) -> None:
+#: points turned into text between two looks at the interpreter lock (``write_map(yielding=True)``)
+CHUNK = 500
+
+
+def _text(points: Iterable, yielding: bool) -> str:
+    """The map text of ``points``; ``yielding``: a chunk at a time, letting other threads run between."""
+    if not yielding:
+        return show(points)
+    items, parts = list(points), []
+    for i in range(0, len(items), CHUNK):
+        parts.append(show(items[i:i + CHUNK]))
+        time.sleep(0)  # a writer thread must not hold the controller's thread up for a whole map
+    return ";".join(p for p in parts if p)
+
+
+def write_map(path: str, points: Iterable, yielding: bool = False) -> None:
     """Write ``points`` to ``path`` atomically: a temporary file beside it, synced, then renamed over it.
+
+    ``yielding``: build the text a chunk at a time, for a thread beside the controller's
+    (100,000 points take about 0.1 s of CPU).
 
     Raises:
         OSError: the file cannot be written (the old map, if any, is untouched).
     """
-    text = show(points)
+    text = _text(points, yielding)
     fd, tmp = _temporary(path)
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
@@ -143,6 +164,12 @@ class MapSaver(Source):
         self._value: Any = None
         self._due: float | None = None
         self._seen = False
+        # the saves while the run goes on are written by a thread, so that a large map never
+        # holds up a reaction (values are immutable: the thread reads the one it was given)
+        self._lock = threading.Lock()
+        self._writer: threading.Thread | None = None
+        self._pending: Any = None
+        self.writes = 0  # maps written, for tests
 
     def open(self, bus: Bus, wanted: frozenset[str]) -> None:
         self._bus = bus
@@ -165,18 +192,36 @@ class MapSaver(Source):
 
     def fire(self, now: float) -> list:
         self._due = None
-        self._save()
+        with self._lock:
+            self._pending = self._value  # a write still going takes it next: at most one waits
+            if self._writer is None:
+                self._writer = threading.Thread(target=self._write_pending, name=self.name, daemon=True)
+                self._writer.start()
         return []
 
     def close(self, reason: str) -> None:
+        """The last save, in the closing thread, after any the writer thread has (the run has ended)."""
         self._due = None
-        self._save()
+        with self._lock:
+            writer, self._pending = self._writer, None
+        if writer is not None:
+            writer.join()
+        if self._seen:  # else the run ended before it started: keep the file as it is
+            self._write(self._value, yielding=False)
 
-    def _save(self) -> None:
-        if not self._seen:  # the run ended before it started: keep the file as it is
-            return
+    def _write_pending(self) -> None:
+        while True:
+            with self._lock:
+                value, self._pending = self._pending, None
+                if value is None:
+                    self._writer = None
+                    return
+            self._write(value, yielding=True)
+
+    def _write(self, value: Any, yielding: bool) -> None:
         try:
-            write_map(self.path, self._value)
+            write_map(self.path, value, yielding)
+            self.writes += 1
         except OSError as exc:
             if self._bus is not None:
                 self._bus.warn(self.name, f"cannot write the map: {exc}")
