@@ -92,3 +92,36 @@ def test_scarab_sweep_ray_auto_uses_the_ray_that_is_up(local_ray, tmp_path):
     assert first == (f"sweep near: 4 runs (2 param combinations x 2 worlds x 1 seed), 25 s each, on Ray (a local Ray); "
                      f"results: {out}")
     assert len(rows(out)) == 4
+
+
+def test_a_dead_actor_s_finished_call_keeps_its_row_and_only_the_run_it_died_in_is_an_error():
+    # ray.wait gives one ready call at a time: the actor may have finished its oldest call
+    # (not read yet) and died in the next; the third never started
+    from collections import deque
+    from types import SimpleNamespace
+
+    from scarab.sweep.cluster import RayBackend
+
+    class Dead(ray.exceptions.RayActorError):
+        def __init__(self):
+            Exception.__init__(self, "the actor died")
+
+    results = {"a": (0, "row of run 0"), "b": Dead(), "c": Dead()}
+
+    def get(ref, timeout=None):
+        if isinstance(results[ref], Exception):
+            raise results[ref]
+        return results[ref]
+    killed, made = [], []
+    fake_ray = SimpleNamespace(get=get, kill=killed.append, exceptions=ray.exceptions)
+    actor_class = SimpleNamespace(remote=lambda *a: made.append(a) or "new actor")
+    sent = {0: deque(["a", "b", "c"])}
+    inflight = {"a": (0, (0, 0, 1)), "b": (0, (1, 0, 2)), "c": (0, (2, 0, 3))}
+    pending, rows = deque([(3, 0, 4)]), []
+    actors = {0: "old actor"}
+    RayBackend()._died(fake_ray, 0, actors, actor_class, "job", sent, inflight, pending,
+                       lambda i, row: rows.append((i, row)))
+    assert rows[0] == (0, "row of run 0")
+    assert rows[1][0] == 1 and rows[1][1].status == "error" and len(rows) == 2
+    assert list(pending) == [(2, 0, 3), (3, 0, 4)]  # the call that never started goes first
+    assert (killed, actors, inflight, list(sent[0])) == (["old actor"], {0: "new actor"}, {}, [])

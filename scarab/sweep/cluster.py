@@ -5,7 +5,8 @@ it once when it starts, so a world is loaded once per worker, as in the local ba
 A run is then a call on an actor with its index, template and seed: small arguments
 and a small row back.  Each actor has two calls in flight, so it never waits for the
 next run; an actor runs its calls in order, so when one dies the oldest of its calls
-was the one running: that run becomes an error row, the others go to a new actor.
+without a result was the one running: that run becomes an error row, the later ones go
+to a new actor, and an older one that finished keeps its row.
 
 Ray is optional (``pip install 'scarab[ray]'``).  On a cluster every node needs Scarab
 installed, the same version: the actors check it when they start.
@@ -135,15 +136,32 @@ class RayBackend:
 
     def _died(self, ray, slot: int, actors: dict, actor_class, job_ref, sent: dict, inflight: dict,
               pending: deque, done: Done) -> None:
-        """The actor in ``slot`` died: its oldest call's run is an error row, the rest go back, a new actor."""
-        calls = sent[slot]
-        _, running = inflight.pop(calls.popleft())
-        for ref in reversed(calls):
-            pending.appendleft(inflight.pop(ref)[1])
-        calls.clear()
+        """The actor in ``slot`` died: the run it was making is an error row, the rest go back, a new actor.
+
+        Its calls ran in order, so the run it died in is its oldest call that has no
+        result; an older call may have finished before (its row was not read yet, as
+        ``ray.wait`` gives one ready call at a time): that row is kept.
+        """
+        calls, crashed, back = sent[slot], None, []
+        while calls:
+            ref = calls.popleft()
+            _, task = inflight.pop(ref)
+            if crashed is not None:
+                back.append(task)  # never started: to another actor, first
+                continue
+            try:
+                index, row = ray.get(ref, timeout=10)
+            except ray.exceptions.RayActorError:
+                crashed = task
+                continue
+            except (ray.exceptions.RayError, ray.exceptions.GetTimeoutError) as exc:
+                index, row = task[0], Row(ERROR, f"Ray could not make this run: {type(exc).__name__}: {exc}")
+            done(index, row)
+        pending.extendleft(reversed(back))
         ray.kill(actors[slot])
         actors[slot] = actor_class.remote(job_ref, self.runner)
-        done(running[0], Row(ERROR, "the worker process died during this run (Ray: the actor died)"))
+        if crashed is not None:
+            done(crashed[0], Row(ERROR, "the worker process died during this run (Ray: the actor died)"))
 
 
 __all__ = ["DEPTH", "RayBackend", "SweepActor", "import_ray"]
