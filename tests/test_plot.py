@@ -114,6 +114,22 @@ def test_mapped_obstacles_are_the_obstacles_signal_placed_on_the_map(tmp_path):
     assert all(-10 <= x <= 1510 and -10 <= y <= 1010 for x, y in zip(dots.get_xdata(), dots.get_ydata()))
 
 
+def test_the_targets_a_controller_was_given_are_crosses_on_the_map(tmp_path):
+    events = tmp_path / "clicks.jsonl"
+    events.write_text("\n".join(json.dumps(e) for e in [
+        {"t": 1.0, "input": "mouse.click", "value": [450.0, -300.0]},
+        {"t": 2.0, "input": "mouse.click", "value": [450.0, -300.0]},   # the same again: one cross
+        {"t": 3.0, "input": "mouse.click", "value": [150.0, -600.0]},
+        {"t": 4.0, "input": "keys.enter", "value": True}]) + "\n")      # cleared: Nothing, no cross
+    log = load_log(record(tmp_path / "nav.log", os.path.join(ROOT, "specs", "navigator.yaml"),
+                          "worlds/maze.yaml", 5, inputs=str(events)))
+    fig, _ = figure(log)
+    crosses = lines(fig.axes[0])["targets"]
+    # the map frame is odometry's: the maze's robot starts at (75, 75) facing +y
+    assert list(crosses.get_xdata()) == pytest.approx([375.0, 675.0])
+    assert list(crosses.get_ydata()) == pytest.approx([525.0, 225.0])
+
+
 def test_a_log_without_truth_draws_odometry_only_and_says_so(tmp_path):
     events = tmp_path / "wheels.jsonl"
     left = right = 0.0

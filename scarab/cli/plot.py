@@ -21,7 +21,7 @@ from ..errors import ScarabError, UsageError
 
 #: what the picture uses, by role; the colours are the dashboard's where it has one
 COLORS = {"wall": "#555555", "odometry": "#e07b00", "obstacles": "#2ca02c",
-          "contact": "#d62728", "start": "#2ca02c", "end": "black", "light": "#f5c400"}
+          "contact": "#d62728", "start": "#2ca02c", "end": "black", "light": "#f5c400", "target": "#e377c2"}
 #: one per robot's true path, the first for a single robot
 TRUE_COLORS = ("#1f5fbf", "#8e44ad", "#16a085", "#7f6000")
 FORMATS = ("png", "svg", "pdf")
@@ -30,7 +30,8 @@ ROBOT_RADIUS_MM = 35.0
 #: the types of the signals drawn: odometry's (x, y, heading) and the mapped points (mm),
 #: a list or the navigation library's Points (docs/library.md)
 POSE, POINTS = "(Float, Float, Float)", ("List (Float, Float)", "Points")
-LEGEND_ORDER = ("walls", "light", "mapped", "true path", "odometry", "contact", "start", "end")
+TARGET = "Maybe (Float, Float)"
+LEGEND_ORDER = ("walls", "light", "mapped", "true path", "odometry", "contact", "targets", "start", "end")
 
 
 class PlotError(ScarabError):
@@ -56,6 +57,8 @@ class Paths:
     odometry: list[tuple[float, float, float]] = field(default_factory=list)
     odometry_robot: str | None = None
     obstacles: list[tuple[float, float]] = field(default_factory=list)
+    #: each target the controller was given (its ``target`` signal's Just values), in turn
+    targets: list[tuple[float, float]] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
 
 
@@ -88,21 +91,26 @@ def collect(log) -> Paths:
     types = {n["name"]: n["type"] for n in log.plan["nodes"]}
     position = find_signal(log.plan, "position")
     obstacles = find_signal(log.plan, "obstacles")
+    target = find_signal(log.plan, "target")
     # the shapes docs/logs.md names; a signal of that name but another type is not drawn
-    for name, want in ((position, (POSE,)), (obstacles, POINTS)):
+    for name, want in ((position, (POSE,)), (obstacles, POINTS), (target, (TARGET,))):
         if name is not None and types[name] not in want:
             paths.notes.append(f"'{name}' is a {types[name]}, not a {' or '.join(want)}, so it is not drawn")
     position = position if position is not None and types[position] == POSE else None
     obstacles = obstacles if obstacles is not None and types[obstacles] in POINTS else None
+    target = target if target is not None and types[target] == TARGET else None
     seen: dict[str, object] = {}
 
     def report(t, name, value):
         if name == position:
             paths.odometry.append(tuple(value))
+        elif name == target:
+            if value is not None and (not paths.targets or paths.targets[-1] != tuple(value.value)):
+                paths.targets.append(tuple(value.value))
         else:
             seen[name] = value
 
-    watch = [n for n in (position, obstacles) if n is not None]
+    watch = [n for n in (position, obstacles, target) if n is not None]
     if watch:
         replay(log, watch=watch, report=report)
     robots = log.header.get("truth", {}).get("robots", [])
@@ -114,6 +122,7 @@ def collect(log) -> Paths:
     if origin is not None:
         paths.odometry = [_to_world(origin, p) for p in paths.odometry]
         paths.obstacles = [_to_world(origin, (*p, 0.0))[:2] for p in paths.obstacles]
+        paths.targets = [_to_world(origin, (*p, 0.0))[:2] for p in paths.targets]
     if not log.truth:
         paths.notes.append("no ground truth: the log was not recorded in the simulator, "
                            "so there are no walls and no true path (odometry frame)")
@@ -197,6 +206,10 @@ def draw(fig, log, paths: Paths, graph_png: str | None = None):
         ax.plot(xs, ys, linestyle="none", marker=".", markersize=3, color=COLORS["obstacles"],
                 label="mapped obstacles", zorder=2)
     _draw_truth(ax, paths, radius)
+    if paths.targets:
+        xs, ys = zip(*paths.targets)
+        ax.plot(xs, ys, linestyle="none", marker="X", markersize=11, color=COLORS["target"],
+                markeredgecolor="black", label="targets", zorder=8)
     if paths.odometry:
         xs, ys = [p[0] for p in paths.odometry], [p[1] for p in paths.odometry]
         ax.plot(xs, ys, color=COLORS["odometry"], linewidth=1.4, linestyle="--", label="odometry (position)",
