@@ -10,6 +10,8 @@ import os
 import signal
 import sys
 
+from collections import deque
+
 import pytest
 import ray
 import ray.cloudpickle
@@ -94,34 +96,94 @@ def test_scarab_sweep_ray_auto_uses_the_ray_that_is_up(local_ray, tmp_path):
     assert len(rows(out)) == 4
 
 
-def test_a_dead_actor_s_finished_call_keeps_its_row_and_only_the_run_it_died_in_is_an_error():
-    # ray.wait gives one ready call at a time: the actor may have finished its oldest call
-    # (not read yet) and died in the next; the third never started
+def _die(results: dict, sent_calls: list, pending: list, suspects: set):
+    """``RayBackend._died`` on a fake of Ray's calls: ``results`` per call, a value or an exception."""
     from collections import deque
     from types import SimpleNamespace
 
     from scarab.sweep.cluster import RayBackend
 
-    class Dead(ray.exceptions.RayActorError):
-        def __init__(self):
-            Exception.__init__(self, "the actor died")
-
-    results = {"a": (0, "row of run 0"), "b": Dead(), "c": Dead()}
-
     def get(ref, timeout=None):
         if isinstance(results[ref], Exception):
             raise results[ref]
         return results[ref]
-    killed, made = [], []
+    killed, rows = [], []
     fake_ray = SimpleNamespace(get=get, kill=killed.append, exceptions=ray.exceptions)
-    actor_class = SimpleNamespace(remote=lambda *a: made.append(a) or "new actor")
-    sent = {0: deque(["a", "b", "c"])}
-    inflight = {"a": (0, (0, 0, 1)), "b": (0, (1, 0, 2)), "c": (0, (2, 0, 3))}
-    pending, rows = deque([(3, 0, 4)]), []
-    actors = {0: "old actor"}
+    actor_class = SimpleNamespace(remote=lambda *a: "new actor")
+    inflight = {ref: (0, task) for ref, task in sent_calls}
+    sent, actors, pending = {0: deque(ref for ref, _ in sent_calls)}, {0: "old actor"}, deque(pending)
     RayBackend()._died(fake_ray, 0, actors, actor_class, "job", sent, inflight, pending,
-                       lambda i, row: rows.append((i, row)))
-    assert rows[0] == (0, "row of run 0")
-    assert rows[1][0] == 1 and rows[1][1].status == "error" and len(rows) == 2
-    assert list(pending) == [(2, 0, 3), (3, 0, 4)]  # the call that never started goes first
+                       lambda i, row: rows.append((i, row)), suspects)
     assert (killed, actors, inflight, list(sent[0])) == (["old actor"], {0: "new actor"}, {}, [])
+    return rows, list(pending)
+
+
+class Dead(ray.exceptions.RayActorError):
+    def __init__(self):
+        Exception.__init__(self, "the actor died")
+
+
+def test_a_dead_actor_s_finished_call_keeps_its_row_and_its_unfinished_ones_go_back_as_suspects():
+    # ray.wait gives one ready call at a time: the actor may have finished a call (not read
+    # yet) and died with two more unfinished; Ray may have started either of them first
+    suspects = set()
+    rows, pending = _die({"a": (0, "row of run 0"), "b": Dead(), "c": Dead()},
+                         [("a", (0, 0, 1)), ("b", (1, 0, 2)), ("c", (2, 0, 3))], [(3, 0, 4)], suspects)
+    assert rows == [(0, "row of run 0")]
+    assert pending == [(1, 0, 2), (2, 0, 3), (3, 0, 4)] and suspects == {1, 2}
+
+
+def test_an_actor_that_dies_with_one_unfinished_call_died_in_that_run():
+    suspects = {1, 2}
+    rows, pending = _die({"b": Dead()}, [("b", (1, 0, 2))], [(2, 0, 3)], suspects)
+    assert [(i, r.status, r.detail) for i, r in rows] == [
+        (1, "error", "the worker process died during this run (Ray: the actor died)")]
+    assert pending == [(2, 0, 3)] and suspects == {2}
+
+
+def test_a_suspect_runs_alone_on_its_actor():
+    from types import SimpleNamespace
+
+    from scarab.sweep.cluster import RayBackend
+
+    sends, inflight = [], set()
+
+    def remote(*task):  # a call: what else was in flight when it was made
+        sends.append((task[0], sorted(inflight)))
+        inflight.add(task[0])
+        return task[0]
+
+    def wait(refs, num_returns, timeout):
+        return [min(refs)], []
+
+    def get(ref, timeout=None):
+        inflight.discard(ref)
+        return ref, "row"
+    fake_ray = SimpleNamespace(wait=wait, get=get, exceptions=ray.exceptions)
+    rows = []
+    RayBackend()._loop(fake_ray, {0: SimpleNamespace(run=SimpleNamespace(remote=remote))}, None, "job",
+                       deque([(0, 0, 1), (1, 0, 2), (2, 0, 3), (3, 0, 4)]), lambda i, r: rows.append(i), {0, 2})
+    # runs 0 and 2 are suspects (their actor died with another run unfinished): each went alone
+    assert sends == [(0, []), (1, []), (2, []), (3, [])] and rows == [0, 1, 2, 3]
+
+
+def test_without_suspects_an_actor_has_two_calls_in_flight():
+    from types import SimpleNamespace
+
+    from scarab.sweep.cluster import RayBackend
+
+    sends, inflight = [], set()
+
+    def remote(*task):
+        sends.append((task[0], sorted(inflight)))
+        inflight.add(task[0])
+        return task[0]
+
+    def get(ref, timeout=None):
+        inflight.discard(ref)
+        return ref, "row"
+    fake_ray = SimpleNamespace(wait=lambda refs, num_returns, timeout: ([min(refs)], []), get=get,
+                               exceptions=ray.exceptions)
+    RayBackend()._loop(fake_ray, {0: SimpleNamespace(run=SimpleNamespace(remote=remote))}, None, "job",
+                       deque([(0, 0, 1), (1, 0, 2), (2, 0, 3)]), lambda i, r: None)
+    assert sends == [(0, []), (1, [0]), (2, [1])]

@@ -4,9 +4,8 @@ The job (the plans and the worlds) goes into Ray's object store once; each actor
 it once when it starts, so a world is loaded once per worker, as in the local backend.
 A run is then a call on an actor with its index, template and seed: small arguments
 and a small row back.  Each actor has two calls in flight, so it never waits for the
-next run; an actor runs its calls in order, so when one dies the oldest of its calls
-without a result was the one running: that run becomes an error row, the later ones go
-to a new actor, and an older one that finished keeps its row.
+next run.  When an actor dies, a new one takes its place; the run it died in becomes an
+error row, found for certain (``RayBackend._died``), and its other runs go on.
 
 Ray is optional (``pip install 'scarab[ray]'``).  On a cluster every node needs Scarab
 installed, the same version: the actors check it when they start.
@@ -102,12 +101,16 @@ class RayBackend:
             if started:
                 ray.shutdown()
 
-    def _loop(self, ray, actors: dict, actor_class, job_ref, pending: deque, done: Done) -> None:
+    def _loop(self, ray, actors: dict, actor_class, job_ref, pending: deque, done: Done,
+              suspects: set[int] | None = None) -> None:
         sent: dict[int, deque] = {slot: deque() for slot in actors}  # per actor, its calls oldest first
         inflight: dict[Any, tuple[int, Task]] = {}
+        suspects = set() if suspects is None else suspects  # runs of an actor that died with others: each alone
 
         def fill(slot: int) -> None:
             while len(sent[slot]) < DEPTH and pending:
+                if sent[slot] and (pending[0][0] in suspects or inflight[sent[slot][0]][1][0] in suspects):
+                    return
                 task = pending.popleft()
                 ref = actors[slot].run.remote(*task)
                 inflight[ref] = (slot, task)
@@ -124,7 +127,7 @@ class RayBackend:
                 try:
                     index, row = ray.get(ref)
                 except ray.exceptions.RayActorError:
-                    self._died(ray, slot, actors, actor_class, job_ref, sent, inflight, pending, done)
+                    self._died(ray, slot, actors, actor_class, job_ref, sent, inflight, pending, done, suspects)
                     fill(slot)
                     continue
                 except ray.exceptions.RayError as exc:  # the call failed, the actor lives on
@@ -135,33 +138,36 @@ class RayBackend:
                 fill(slot)
 
     def _died(self, ray, slot: int, actors: dict, actor_class, job_ref, sent: dict, inflight: dict,
-              pending: deque, done: Done) -> None:
-        """The actor in ``slot`` died: the run it was making is an error row, the rest go back, a new actor.
+              pending: deque, done: Done, suspects: set[int]) -> None:
+        """The actor in ``slot`` died: a new one in its place, and its runs without a result go on.
 
-        Its calls ran in order, so the run it died in is its oldest call that has no
-        result; an older call may have finished before (its row was not read yet, as
-        ``ray.wait`` gives one ready call at a time): that row is kept.
+        A call that finished before the death keeps its row (``ray.wait`` gives one ready
+        call at a time, so it may not have been read yet).  When one call had no result,
+        the actor died in it: that run is an error row.  When several had none, which one
+        it died in is not known (Ray does not always start an actor's calls in the order
+        they were made): they go back as *suspects*, each to run alone on an actor, and
+        since a run is deterministic, the one that kills an actor does so again, alone.
         """
-        calls, crashed, back = sent[slot], None, []
+        calls, unfinished = sent[slot], []
         while calls:
             ref = calls.popleft()
             _, task = inflight.pop(ref)
-            if crashed is not None:
-                back.append(task)  # never started: to another actor, first
-                continue
             try:
                 index, row = ray.get(ref, timeout=10)
             except ray.exceptions.RayActorError:
-                crashed = task
+                unfinished.append(task)
                 continue
             except (ray.exceptions.RayError, ray.exceptions.GetTimeoutError) as exc:
                 index, row = task[0], Row(ERROR, f"Ray could not make this run: {type(exc).__name__}: {exc}")
             done(index, row)
-        pending.extendleft(reversed(back))
         ray.kill(actors[slot])
         actors[slot] = actor_class.remote(job_ref, self.runner)
-        if crashed is not None:
-            done(crashed[0], Row(ERROR, "the worker process died during this run (Ray: the actor died)"))
+        if len(unfinished) == 1:
+            suspects.discard(unfinished[0][0])
+            done(unfinished[0][0], Row(ERROR, "the worker process died during this run (Ray: the actor died)"))
+        else:
+            suspects.update(task[0] for task in unfinished)
+            pending.extendleft(reversed(unfinished))
 
 
 __all__ = ["DEPTH", "RayBackend", "SweepActor", "import_ray"]
