@@ -8,24 +8,34 @@ BIN    := $(VENV)/bin
 
 .PHONY: demo test setup bench clean
 
-$(BIN)/scarab: pyproject.toml
+# the demo needs Scarab and what draws and records a run; the tests need the rest too
+# (playwright, Ray, pyarrow...). setuptools' notes about editable installs are not for users.
+PIP    := PYTHONWARNINGS=ignore $(BIN)/pip
+
+$(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/pip install -q --upgrade pip
-	$(BIN)/pip install -q -e '.[dev]'
+	$(PIP) install -q --upgrade pip
+
+$(VENV)/.installed-run: pyproject.toml | $(BIN)/python
+	$(PIP) install -q -e '.[plot,mcap]'
 	@touch $@
 
-setup: $(BIN)/scarab
+$(VENV)/.installed-dev: pyproject.toml | $(BIN)/python
+	$(PIP) install -q -e '.[dev]'
+	@touch $@ $(VENV)/.installed-run
 
-demo: setup
+setup: $(VENV)/.installed-dev
+
+demo: $(VENV)/.installed-run
 	@mkdir -p runs
 	$(BIN)/scarab run specs/wanderer.yaml --sim worlds/arena.yaml --duration 60 --quiet --record runs/demo.mcap
 	$(BIN)/scarab plot runs/demo.mcap -o runs/demo.png
 	@echo "the run's picture: runs/demo.png; its log: runs/demo.mcap (scarab replay it, or open it in Foxglove)"
 
-test: setup
+test: $(VENV)/.installed-dev
 	$(BIN)/python -m pytest
 
-bench: setup
+bench: $(VENV)/.installed-dev
 	$(BIN)/python bench/run_all.py
 
 clean:
