@@ -63,7 +63,13 @@ def test_a_map_written_reads_back_the_same_points(tmp_path):
     assert (path.read_text(), read_map(str(path), must_exist=True)) == ("", [])
 
 
-def test_the_saver_writes_at_each_5_s_of_the_run_clock_when_the_map_changed_and_at_the_end(tmp_path, spec_file):
+def test_the_saver_writes_at_each_5_s_of_the_run_clock_when_the_map_changed_and_at_the_end(
+        tmp_path, spec_file, monkeypatch):
+    from scarab.runtime import mapfile
+
+    writes = []
+    real_write = mapfile.write_map
+    monkeypatch.setattr(mapfile, "write_map", lambda path, points: (writes.append(path), real_write(path, points)))
     path = tmp_path / "m.txt"
     path.write_text("1,1")
     program = Program(compile_file(spec_file(FED)).ir, constants={"": {"saved_map": [[1.0, 1.0]]}})
@@ -90,7 +96,7 @@ def test_the_saver_writes_at_each_5_s_of_the_run_clock_when_the_map_changed_and_
     engine.run()
     assert written == [(5.0, "1,1;2,2;3,3"), (10.0, "1,1;2,2;3,3;4,4"), (25.0, "1,1;2,2;3,3;4,4;5,5"),
                        (25.0, "1,1;2,2;3,3;4,4;5,5")]  # nothing new from 10 to 20: no write; the end's
-    assert saver.writes == 4
+    assert len(writes) == 4
 
 
 def test_a_save_during_the_run_never_holds_up_the_controllers_thread(tmp_path, monkeypatch):
@@ -100,8 +106,8 @@ def test_a_save_during_the_run_never_holds_up_the_controllers_thread(tmp_path, m
 
     started, release, calls = threading.Event(), threading.Event(), []
 
-    def slow_write(path, points, yielding=False):  # a large map on a slow disk
-        calls.append((threading.current_thread().name, list(points), yielding))
+    def slow_write(path, points):  # a large map on a slow disk
+        calls.append((threading.current_thread().name, list(points)))
         started.set()
         release.wait(10)
     monkeypatch.setattr(mapfile, "write_map", slow_write)
@@ -119,16 +125,18 @@ def test_a_save_during_the_run_never_holds_up_the_controllers_thread(tmp_path, m
     release.set()
     writer.join(10)  # it writes what waited: the newest value only
     saver.close("duration")  # then the last value once more, in the closing thread
-    assert calls == [("map:" + str(tmp_path / "m.txt"), [(1.0, 1.0), (2.0, 2.0)], True),
-                     ("map:" + str(tmp_path / "m.txt"), [(4.0, 4.0)], True),
-                     ("MainThread", [(4.0, 4.0)], False)]
+    assert calls == [("map:" + str(tmp_path / "m.txt"), [(1.0, 1.0), (2.0, 2.0)]),
+                     ("map:" + str(tmp_path / "m.txt"), [(4.0, 4.0)]),
+                     ("MainThread", [(4.0, 4.0)])]
 
 
-def test_a_yielding_write_gives_the_same_text(tmp_path):
-    points = [(float(i), i / 3) for i in range(1234)]
-    write_map(str(tmp_path / "a"), points)
-    write_map(str(tmp_path / "b"), points, yielding=True)
-    assert (tmp_path / "a").read_text() == (tmp_path / "b").read_text()
+def test_a_map_written_in_chunks_is_the_text_of_all_its_points(tmp_path):
+    from scarab.lib.points import show
+    from scarab.runtime.mapfile import CHUNK
+
+    points = [(float(i), i / 3) for i in range(2 * CHUNK + 234)]
+    write_map(str(tmp_path / "m"), points)
+    assert (tmp_path / "m").read_text() == show(points)
 
 
 def test_map_then_mapro_round_trip_through_runs(tmp_path, spec_file):

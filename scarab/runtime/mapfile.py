@@ -96,31 +96,27 @@ def check_writable(path: str) -> None:
                            hint="--mapro FILE reads a map without writing it")
 
 
-#: points turned into text between two looks at the interpreter lock (``write_map(yielding=True)``)
+#: points turned into text between two looks at the interpreter lock
 CHUNK = 500
 
 
-def _text(points: Iterable, yielding: bool) -> str:
-    """The map text of ``points``; ``yielding``: a chunk at a time, letting other threads run between."""
-    if not yielding:
-        return show(points)
+def _text(points: Iterable) -> str:
+    """The map text of ``points``, a chunk at a time: a save in ``MapSaver``'s thread lets
+    the controller's thread run between chunks (100,000 points take about 0.1 s of CPU)."""
     items, parts = list(points), []
     for i in range(0, len(items), CHUNK):
         parts.append(show(items[i:i + CHUNK]))
-        time.sleep(0)  # a writer thread must not hold the controller's thread up for a whole map
-    return ";".join(p for p in parts if p)
+        time.sleep(0)
+    return ";".join(parts)
 
 
-def write_map(path: str, points: Iterable, yielding: bool = False) -> None:
+def write_map(path: str, points: Iterable) -> None:
     """Write ``points`` to ``path`` atomically: a temporary file beside it, synced, then renamed over it.
-
-    ``yielding``: build the text a chunk at a time, for a thread beside the controller's
-    (100,000 points take about 0.1 s of CPU).
 
     Raises:
         OSError: the file cannot be written (the old map, if any, is untouched).
     """
-    text = _text(points, yielding)
+    text = _text(points)
     fd, tmp = _temporary(path)
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
@@ -169,7 +165,6 @@ class MapSaver(Source):
         self._lock = threading.Lock()
         self._writer: threading.Thread | None = None
         self._pending: Any = None
-        self.writes = 0  # maps written, for tests
 
     def open(self, bus: Bus, wanted: frozenset[str]) -> None:
         self._bus = bus
@@ -207,7 +202,7 @@ class MapSaver(Source):
         if writer is not None:
             writer.join()
         if self._seen:  # else the run ended before it started: keep the file as it is
-            self._write(self._value, yielding=False)
+            self._write(self._value)
 
     def _write_pending(self) -> None:
         while True:
@@ -216,12 +211,11 @@ class MapSaver(Source):
                 if value is None:
                     self._writer = None
                     return
-            self._write(value, yielding=True)
+            self._write(value)
 
-    def _write(self, value: Any, yielding: bool) -> None:
+    def _write(self, value: Any) -> None:
         try:
-            write_map(self.path, value, yielding)
-            self.writes += 1
+            write_map(self.path, value)
         except OSError as exc:
             if self._bus is not None:
                 self._bus.warn(self.name, f"cannot write the map: {exc}")
