@@ -265,8 +265,8 @@ def run_spec(opts: RunOptions) -> int:
     if not sources and given and opts.duration is None:
         raise UsageError("this spec reads inputs (" + ", ".join(sorted(given)) + ") but none are connected",
                          "give --inputs EVENTS.jsonl, --sim WORLD, or a robot (--serial PORT / --tcpip HOST:PORT)")
-    realtime = any(s.realtime for s in sources)
-    if opts.realtime and not (opts.speed is not None or realtime):
+    wall = opts.speed is not None or any(s.realtime for s in sources)  # else simulated time
+    if opts.realtime and not wall:
         raise UsageError("--realtime is for runs on the wall clock, and this one runs on simulated time",
                          "run on a robot, or give --speed 1 (with --sim or --inputs)")
     spin = 0.0
@@ -276,7 +276,7 @@ def run_spec(opts: RunOptions) -> int:
         spin, refused = SPIN, enter_realtime()
         if refused:
             _err(f"warning: {refused}")
-    clock = WallClock(opts.speed or 1.0, spin=spin) if (opts.speed is not None or realtime) else VirtualClock()
+    clock = WallClock(opts.speed or 1.0, spin=spin) if wall else VirtualClock()
     if program.asyncs:  # async signals: computed off the tick, their results come in as events
         from ..runtime.executor import executor_for
 
