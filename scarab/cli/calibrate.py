@@ -99,6 +99,7 @@ def collect(spec: str, params: dict[str, str], sim: str | None, seed: int | None
     from ..runtime.engine import Engine
     from ..runtime.program import Program
     from .robotrun import robot_setup
+    from .runner import on_wall_clock
 
     plan = _plan(spec, params, cache)
     if not sim and not robot_args:
@@ -112,8 +113,7 @@ def collect(spec: str, params: dict[str, str], sim: str | None, seed: int | None
         sources = make_sim(sim, plan, seed).sources + sources
     program = Program(plan, constants=constants)
     got = Collected()
-    realtime = any(s.realtime for s in sources)
-    clock = WallClock(speed or 1.0) if (speed is not None or realtime) else VirtualClock()
+    clock = WallClock(speed or 1.0) if on_wall_clock(speed, sources) else VirtualClock()
     engine = got.engine = Engine(program, sources, clock, [got],
                                  on_warning=lambda s, m: _err(f"warning: {s}: {m}"))
 

@@ -223,6 +223,12 @@ def _fan_out(watchers: dict[str, list]):
     return report
 
 
+def on_wall_clock(speed: float | None, sources) -> bool:
+    """Whether a run goes on the wall clock: at a ``--speed``, or with a source that is real
+    time (a robot, the dashboard); else on simulated time, as fast as the CPU allows."""
+    return speed is not None or any(s.realtime for s in sources)
+
+
 def run_spec(opts: RunOptions) -> int:
     from ..runtime.engine import Engine
     from ..runtime.program import Program
@@ -265,7 +271,7 @@ def run_spec(opts: RunOptions) -> int:
     if not sources and given and opts.duration is None:
         raise UsageError("this spec reads inputs (" + ", ".join(sorted(given)) + ") but none are connected",
                          "give --inputs EVENTS.jsonl, --sim WORLD, or a robot (--serial PORT / --tcpip HOST:PORT)")
-    wall = opts.speed is not None or any(s.realtime for s in sources)  # else simulated time
+    wall = on_wall_clock(opts.speed, sources)
     if opts.realtime and not wall:
         raise UsageError("--realtime is for runs on the wall clock, and this one runs on simulated time",
                          "run on a robot, or give --speed 1 (with --sim or --inputs)")
