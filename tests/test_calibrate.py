@@ -11,6 +11,7 @@ import pytest
 
 from scarab.cli.calibrate import Collected, collect, report
 from scarab.robots.irfit import calibrate
+from scarab.robots.khepera2 import KHEPERA2 as MODEL
 from scarab.sim import load_world
 from scarab.sim.sensors import ir_response
 from scarab.sim.server import KheperaServer
@@ -149,10 +150,12 @@ def test_on_a_robot_over_tcp_it_backs_away_fits_and_stops():
     assert options[:2] == ["options:", "--ir-lin-a"] and options[3] == "--ir-lin-b"
     a, b = float(options[2]), float(options[4])
     assert a == pytest.approx(50, rel=0.1) and b == pytest.approx(-50 / 1023, rel=0.1)
-    # it stopped after about 100 mm: at 3x real time the robot backs 24 mm per real second,
-    # so 6 mm is a quarter of a second late, which a loaded machine can make a real-time
-    # run (a robot that never stopped would back on to the world's 200 mm)
-    assert 100 <= truth.distance_mm <= 106
+    # it stopped once its encoders said 100 mm (the body's true path may be a fraction of a
+    # pulse short of what they count); at 3x real time the robot backs 24 mm per real
+    # second, so 6 mm is a quarter of a second late, which a loaded machine can make a
+    # real-time run (a robot that never stopped would back on to the world's 200 mm)
+    assert -truth.encoders[0] * MODEL.mm_per_pulse >= 100
+    assert 100 - MODEL.mm_per_pulse < truth.distance_mm <= 106
     assert math.isclose(truth.heading, 0.0, abs_tol=1e-6)
 
 
