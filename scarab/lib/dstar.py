@@ -12,11 +12,13 @@ moves).  ``fresh`` is its first search, written as a tight A*; ``Plan.replan`` r
 it after squares change class and the robot moves (``change``, ``move``, ``compute``);
 ``extract`` reads the path.
 
-Heap entries are single ints, (k1, class, h, square) packed so that int order is their
+Heap entries are single ints, (k1, class, square) packed so that int order is their
 order: k1 = min(g, rhs) + h + km, h the octile distance to the start; at equal k1, first
 the squares whose g is too low (class 0: g < rhs; forgetting them first, nothing at their
-level is settled on a value about to be withdrawn), then the nearer the start.  The
-packing is additive, key = ((m + km) << A) + h·M + class·CL + square, so that where h
+level is settled on a value about to be withdrawn), then by index.  (Which square of a
+tie comes first changes neither what is settled nor the path: see below.  Ordering ties
+by h as well took a field of 44 bits, and keys twice as long cost a fresh search 3 to 4 %.)
+The packing is additive, key = ((m + h + km) << A) + class·CL + square, so that where h
 is linear a predecessor's key is its successor's plus a constant of the step
 (``Layout.octs``).
 
@@ -54,11 +56,9 @@ DU = round(math.sqrt(2) * SU)      # a diagonal step
 SQRT2 = math.sqrt(2)
 SHIFT = 22                         # bits that hold the square
 MASK = (1 << SHIFT) - 1
-HBITS = 44                         # bits that hold h (a region is at most 2^22 squares long)
-CB = SHIFT + HBITS                 # the class bit
-A = CB + 1                         # k1 starts here
-M = (1 << A) + (1 << SHIFT)        # h counts in k1 and in its own field
-CL = 1 << CB                       # class 1: rhs <= g (overconsistent), or a fresh search's entry
+A = SHIFT + 1                      # k1 starts here
+M = 1 << A                         # h, counted in k1
+CL = 1 << SHIFT                    # class 1: rhs <= g (overconsistent), or a fresh search's entry
 MAX_CELLS = 1 << SHIFT             # the largest region a search may cover
 BIG = 1 << 62                      # infinity
 COMPACT = 4                        # the heap is rebuilt when longer than COMPACT x the squares
@@ -142,7 +142,7 @@ class Plan:
                  "bp", "heap", "km", "jpos", "lay", "work")
 
     def key(self, u: int) -> int:
-        """u's heap entry: k1 = min(g, rhs) + h + km, its class, h, u; packed."""
+        """u's heap entry: k1 = min(g, rhs) + h + km, its class, u; packed."""
         g, r = self.g[u], self.rhs[u]
         cols, rows, s = self.lay.cols, self.lay.rows, self.start
         h = octile(cols[u] - cols[s], rows[u] - rows[s])
