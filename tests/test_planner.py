@@ -241,19 +241,34 @@ def test_a_tie_that_appears_when_a_square_clears_is_broken_as_a_fresh_search_doe
     assert P.path_cells(grid(frame(0, 0, 3, 3)), 1.0, (0, 3), (3, 1)) == P.path_cells(room, 1.0, (0, 3), (3, 1))
 
 
-def test_inside_an_octant_a_predecessors_key_is_its_successors_plus_a_constant():
-    # octant o: dx < 0 if o & 1, dy < 0 if o & 2, |dy| > |dx| if o & 4; (7, 3) is well inside
+def test_a_predecessors_key_is_its_successors_plus_a_constant_of_the_step_and_kind():
     W = 40
     lay = dstar.Layout.get(W, 30)
-    for o in range(8):
-        dx, dy = (3, 7) if o & 4 else (7, 3)
-        dx, dy = -dx if o & 1 else dx, -dy if o & 2 else dy
-        for bp, table in enumerate(lay.octs[o]):
+    assert len(lay.by_kind) == len(dstar.kinds()) == 28
+    for dh, tables in zip(dstar.kinds(), lay.by_kind):
+        for bp, table in enumerate(tables):
             assert [e[:3] for e in table] == list(lay.fresh[bp])  # the same pruned predecessors
             for off, base, _, dk in table:
-                ex, ey = next(e for e in dstar.DIRS if e[0] + e[1] * W == off)
-                h0, h1 = dstar.octile(dx, dy), dstar.octile(dx + ex, dy + ey)
-                assert dk == (base << dstar.A) + (h1 - h0) * dstar.M + off
+                k = next(k for k, e in enumerate(dstar.DIRS) if e[0] + e[1] * W == off)
+                assert dk == (base << dstar.A) + dh[k] * dstar.M + off
+
+
+@pytest.mark.parametrize("W, H", [(1, 1), (3, 2), (9, 17), (40, 30), (70, 5)])
+def test_every_square_but_the_start_has_a_kind_that_tells_how_h_changes_around_it(W, H):
+    # fresh reads a predecessor's key from the table of its successor's kind; the start has
+    # none (its neighbours' keys are computed, and settling it sets the stop)
+    lay = dstar.Layout(W, H)
+    for sx, sy in {(0, 0), (W - 1, H - 1), (W // 2, H // 3), (W - 1, 0), (0, H - 1)}:
+        got = lay.kinds(sx, sy)
+        assert len(got) == W * H
+        for u in range(W * H):
+            dx, dy = u % W - sx, u // W - sy
+            if dx == dy == 0:
+                assert got[u] == dstar.START
+                continue
+            h = dstar.octile(dx, dy)
+            assert dstar.kinds()[got[u]] == tuple(dstar.octile(dx + ex, dy + ey) - h for ex, ey in dstar.DIRS), (
+                W, H, sx, sy, dx, dy)
 
 
 def test_rebuilding_the_heap_keeps_every_live_entry(monkeypatch):

@@ -18,9 +18,11 @@ the squares whose g is too low (class 0: g < rhs; forgetting them first, nothing
 level is settled on a value about to be withdrawn), then by index.  (Which square of a
 tie comes first changes neither what is settled nor the path: see below.  Ordering ties
 by h as well took a field of 44 bits, and keys twice as long cost a fresh search 3 to 4 %.)
-The packing is additive, key = ((m + h + km) << A) + class·CL + square, so that where h
-is linear a predecessor's key is its successor's plus a constant of the step
-(``Layout.octs``).
+The packing is additive, key = ((m + h + km) << A) + class·CL + square, so that in a
+fresh search a predecessor's key is its successor's plus a constant of the step and of
+the successor's *kind*: h is linear inside each octant around the start, so how it
+changes along the 8 steps from a square takes one of 28 forms (``kinds``), and every
+square but the start has one (``Layout.kinds``, ``Layout.by_kind``).
 
 Which path, and why the state tells it.  Of the cheapest paths, the planner returns the
 one whose every step goes to the first neighbour in the order of DIRS that begins a
@@ -45,6 +47,7 @@ the neighbours in order.
 """
 from __future__ import annotations
 
+import functools
 import math
 from heapq import heapify, heappop, heappush, heappushpop
 from itertools import chain, repeat
@@ -100,17 +103,25 @@ class Layout:
         keep = [[k for k, (ex, ey) in enumerate(DIRS)
                  if d == 0 or _cheb(ex - DIRS[d - 1][0], ey - DIRS[d - 1][1]) > 1] for d in range(9)]
         self.fresh = tuple(tuple((off[k], base[k], OPP[k]) for k in ks) for ks in keep)
-        # the same, by octant around the start, with each predecessor's key less its
-        # successor's: octant o has dx < 0 if o & 1, dy < 0 if o & 2, |dy| > |dx| if o & 4,
-        # and there h = SU·|dx| + (DU - SU)·|dy| (or with |dx| and |dy| swapped) is linear
-        self.octs = tuple(
-            tuple(tuple((off[k], base[k], OPP[k], (base[k] << A) + M * _dh(o, *DIRS[k]) + off[k]) for k in ks)
-                  for ks in keep)
-            for o in range(8))
+        # the same, for each kind of square around the start (see kinds()), with each
+        # predecessor's key less its successor's
+        self.by_kind = tuple(
+            tuple(tuple((off[k], base[k], OPP[k], (base[k] << A) + M * dh[k] + off[k]) for k in ks) for ks in keep)
+            for dh in kinds())
         # successors v = s + e of s, with the step's code
         self.succs = tuple((off[k], base[k], k + 1) for k in range(8))
         self.cols = list(range(W)) * H
         self.rows = list(chain.from_iterable(repeat(y, W) for y in range(H)))
+        self.W, self.H = W, H
+
+    def kinds(self, sx: int, sy: int) -> bytes:
+        """Each square's kind (the index into ``by_kind``) for a start at (sx, sy); START for
+        the start.  A window of one pattern of the (dx, dy) plane: a slice per row."""
+        W, H = self.W, self.H
+        R, p = _pattern(max(W, H))
+        pw = 2 * R - 1
+        at = (R - 1 - sy) * pw + R - 1 - sx  # (dx, dy) = (-sx, -sy): the region's first square
+        return b"".join([p[k:k + W] for k in range(at, at + H * pw, pw)])
 
     @classmethod
     def get(cls, W: int, H: int) -> "Layout":
@@ -123,10 +134,72 @@ class Layout:
         return lay
 
 
-def _dh(o: int, ex: int, ey: int) -> int:
-    """How h changes along the step (ex, ey) inside octant o (see Layout.octs)."""
-    ax, ay = (-ex if o & 1 else ex), (-ey if o & 2 else ey)  # how |dx| and |dy| change
-    return SU * ay + (DU - SU) * ax if o & 4 else SU * ax + (DU - SU) * ay
+START = 255                        # the start's kind (its neighbours' h is computed)
+
+
+def _dhs(dx: int, dy: int) -> tuple:
+    """How h changes along each step of DIRS from (dx, dy) around the start."""
+    h = octile(dx, dy)
+    return tuple(octile(dx + ex, dy + ey) - h for ex, ey in DIRS)
+
+
+def _rep(dx: int, dy: int) -> tuple[int, int]:
+    """A square near the start of the same kind as (dx, dy).  h is linear in each octant,
+    so the 8 changes depend only on the signs of dx and dy, |dx| and |dy| up to 3 and
+    their difference up to 3: beyond, no neighbour crosses an octant's border."""
+    ax, ay = abs(dx), abs(dy)
+    m = min(ax, ay)
+    if m > 3:
+        ax, ay = ax - m + 3, ay - m + 3
+    if ax > ay + 3:
+        ax = ay + 3
+    elif ay > ax + 3:
+        ay = ax + 3
+    return (-ax if dx < 0 else ax), (-ay if dy < 0 else ay)
+
+
+@functools.cache
+def kinds() -> tuple:
+    """Every kind of square there is around a start (28): its 8 changes of h, in order."""
+    return tuple(sorted({_dhs(dx, dy) for dx in range(-6, 7) for dy in range(-6, 7) if dx or dy}))
+
+
+@functools.cache
+def _rep_kinds() -> dict:
+    """The kind (its index in kinds()) of every representative _rep gives."""
+    index = {dh: k for k, dh in enumerate(kinds())}
+    return {(dx, dy): index[_dhs(dx, dy)] for dx in range(-6, 7) for dy in range(-6, 7) if dx or dy}
+
+
+_PATTERN: tuple = (0, b"")
+
+
+def _pattern(n: int) -> tuple:
+    """(R, the kinds of (dx, dy) for |dx|, |dy| < R, row-major) with R >= n: kept, and
+    grown when a larger region comes (doubled up to 1024, 4 MB; beyond, to the size
+    asked, in multiples of 64).  Along a row the kind changes only at |dx| <= 3 and
+    within 3 of |dy|: the runs between are written whole."""
+    global _PATTERN
+    R, p = _PATTERN
+    if R >= n:
+        return R, p
+    R = -(-max(n, min(2 * R, 1024)) // 64) * 64
+    reps, out = _rep_kinds(), []
+    for dy in range(1 - R, R):
+        a = abs(dy)
+        at = 1 - R
+        for d in sorted(set(range(-3, 4)) | {sg * (a + j) for j in range(-3, 4) for sg in (1, -1)}):
+            if d < at or d >= R:
+                continue
+            if d > at:  # the run before this breakpoint
+                out.append(bytes([reps[_rep(d - 1, dy)]]) * (d - at))
+            out.append(bytes([START if d == dy == 0 else reps[_rep(d, dy)]]))
+            at = d + 1
+        if at < R:
+            out.append(bytes([reps[_rep(R - 1, dy)]]) * (R - at))
+    p = memoryview(b"".join(out))
+    _PATTERN = R, p
+    return R, p
 
 
 class Plan:
@@ -298,10 +371,9 @@ def fresh(plan: Plan) -> None:
     """The first search: A* backward from the goal, in the keys' order, leaving a D* Lite state.
 
     It stops after the start, once every entry left has a larger k1 (the tie band is
-    settled; see the module's docstring).  Where every neighbour of u lies in u's octant
-    around the start, a predecessor's key is u's plus a constant of the step
-    (``Layout.octs``); elsewhere, in bands three squares wide along the octants' borders,
-    h is computed.  The smallest new key goes straight to the next pop
+    settled; see the module's docstring).  A predecessor's key is u's plus a constant of
+    the step and of u's kind, read from a table (``Layout.by_kind``); only the start's
+    neighbours have h computed.  The smallest new key goes straight to the next pop
     (``heappushpop``): it is often the next square."""
     lay, cls = plan.lay, plan.cls
     N = len(cls)
@@ -310,12 +382,10 @@ def fresh(plan: Plan) -> None:
     bp = bytearray(N)
     st = bytearray(cls)  # the class, until settled: then 2, as for blocked squares
     goal, s, pen = plan.goal, plan.start, plan.pen
-    cols, rows, fresh, octs = lay.cols, lay.rows, lay.fresh, lay.octs
+    cols, rows, fresh, by_kind = lay.cols, lay.rows, lay.fresh, lay.by_kind
     sx, sy = cols[s], rows[s]
-    W = plan.W
-    ax = [abs(c - sx) for c in range(W)]
-    ay = [abs(r - sy) for r in range(N // W)]
-    suM, dM, a, cl, mask, penA = SU * M, (DU - 2 * SU) * M, A, CL, MASK, pen << A
+    kind = lay.kinds(sx, sy)
+    a, cl, mask, penA = A, CL, MASK, pen << A
     heap: list = []
     pop, push, pushpop = heappop, heappush, heappushpop
     rhs[goal] = 0
@@ -334,15 +404,10 @@ def fresh(plan: Plan) -> None:
                 enter, ku = gu + pen, top + penA
             else:
                 enter, ku = gu, top
-            dx, dy = cols[u] - sx, rows[u] - sy
-            o = 0
-            if dx < 0:
-                dx, o = -dx, 1
-            if dy < 0:
-                dy, o = -dy, o + 2
+            o = kind[u]
             best = 0  # (the two loops differ only in how k is found: a test inside one loop costs more)
-            if dx > dy + 1 and dy or dy > dx + 1 and dx:  # inside an octant: keys by table
-                for off, base, code, dk in octs[o if dx > dy else o + 4][bp[u]]:
+            if o != START:  # keys by the table of u's kind
+                for off, base, code, dk in by_kind[o][bp[u]]:
                     p = u + off
                     if st[p] != 2:
                         via = enter + base
@@ -357,9 +422,8 @@ def fresh(plan: Plan) -> None:
                                 best = k
                             else:
                                 push(heap, k)
-            else:
-                if u == s:  # (never inside an octant)
-                    stop = (gu + 1) << a
+            else:  # the start: the search stops once every entry left has a larger k1
+                stop = (gu + 1) << a
                 for off, base, code in fresh[bp[u]]:
                     p = u + off
                     if st[p] != 2:
@@ -367,15 +431,7 @@ def fresh(plan: Plan) -> None:
                         if via < rhs[p]:
                             rhs[p] = via
                             bp[p] = code
-                            dx, dy = ax[cols[p]], ay[rows[p]]
-                            k = (via << a) + (suM * (dx + dy) + dM * (dx if dx < dy else dy)) + cl + p
-                            if not best:
-                                best = k
-                            elif k < best:
-                                push(heap, best)
-                                best = k
-                            else:
-                                push(heap, k)
+                            push(heap, (via << a) + octile(cols[p] - sx, rows[p] - sy) * M + cl + p)
             if best:
                 top = pushpop(heap, best)
                 continue
