@@ -156,6 +156,18 @@ def test_a_log_without_truth_draws_odometry_only_and_says_so(tmp_path):
     assert any("no ground truth" in t.get_text() for t in fig.axes[1].texts)
 
 
+
+def test_a_plan_without_odometry_gets_no_note_and_a_pose_under_another_name_does(tmp_path, spec_file):
+    # expect: a controller that never uses odometry (the README's demo) is drawn without a word
+    # about it; one whose pose signal has another name is told why its path is not drawn
+    plain = spec_file("name: plain\noutputs:\n  motors: {left: 8, right: 8}\n", "plain.yaml")
+    fig, notes = figure(load_log(record(tmp_path / "plain.log", plain, "worlds/dead_end.yaml", 2)))
+    assert notes == [] and "odometry (position)" not in lines(fig.axes[0])
+    posed = spec_file('name: posed\nsignals:\n  pose:\n    lift: "(float(infrared[0]), 0.0, 0.0)"\n'
+                      "outputs:\n  motors: {left: 8, right: 8}\n", "posed.yaml")
+    _, notes = figure(load_log(record(tmp_path / "posed.log", posed, "worlds/dead_end.yaml", 2)))
+    assert notes == ["the plan's pose is 'pose', not 'position', so there is no odometry path"]
+
 def test_the_graph_view_is_scarab_graphs_picture(tmp_path, spec_file):
     log = record(tmp_path / "ram.log", spec_file(RAM, "ram.yaml"), "worlds/dead_end.yaml", 1)
     fig, _ = figure(load_log(log), graph=True)

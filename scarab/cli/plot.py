@@ -126,8 +126,9 @@ def collect(log) -> Paths:
     if not log.truth:
         paths.notes.append("no ground truth: the log was not recorded in the simulator, "
                            "so there are no walls and no true path (odometry frame)")
-    if find_signal(log.plan, "position") is None:
-        paths.notes.append("the plan has no 'position' signal, so there is no odometry path")
+    poses = [n for n, ty in types.items() if ty == POSE]
+    if find_signal(log.plan, "position") is None and poses:  # (a plan without odometry: nothing to say)
+        paths.notes.append(f"the plan's pose is '{poses[0]}', not 'position', so there is no odometry path")
     if not paths.truth and not paths.odometry:
         raise PlotError(f"{log.path}: nothing to draw: the log has no ground truth "
                         "(record a run with --sim) and the plan has no 'position' signal")
