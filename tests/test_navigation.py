@@ -321,3 +321,23 @@ def test_infinite_costs_are_missing_edges_and_zero_costs_are_fine():
     rnd = random.Random(3)
     assert S.astar(0, lambda n: n == 3, lambda n: g[n], lambda a, b: c[(a, b)], lambda n: 0.0 * rnd.random()) \
         == (5, [0, 2, 3])
+
+
+def test_a_mesh_whose_init_failed_is_refused_in_words_by_what_reads_it(run_spec):
+    # found by the fuzz test: mesh_make(0.0, ...) fails, so the fold holds its type's zero,
+    # and a function given it said AttributeError and stopped the run at its start
+    out, program = run_spec("""
+        name: nomesh
+        inputs: {pts: "List (Float, Float)"}
+        signals:
+          mesh: {fold: pts, init: "mesh_make(0.0, 35.0, 3)", step: "mesh_add(mesh, pts)"}
+        outputs:
+          n: len(mesh_blocked_cells(mesh))
+    """, [(0.5, "pts", [(1.0, 2.0)])])
+    none = "is not a Mesh: the signal that should hold one has none (did its init fail?)"
+    assert [(f.t, f.node, f.location.split(":", 1)[1], f.message) for f in program.faults] == [
+        (0.0, "mesh", "4:3", "the mesh's fineness must be more than 0 mm, got 0.0"),
+        (0.0, "output:n", "6:3", f"mesh_blocked_cells: argument 1 {none}"),
+        (0.5, "mesh", "4:3", f"mesh_add: argument 1 {none}"),
+    ]
+    assert out == []  # nothing it could compute was sent
