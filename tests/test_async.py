@@ -162,7 +162,7 @@ def test_async_mistakes_are_located_errors(spec_error):
           r: {async: a, latency: 0s}
         outputs: {o: r}
     """) == (
-        "spec.yaml:4:26: error: 'latency' must be a positive duration like 100ms, 3s or 2min, not '0s'\n"
+        "spec.yaml:4:26: error: 'latency' must be a positive duration like 100ms, 3s or 2min, or a param, not '0s'\n"
         " 4 |   r: {async: a, latency: 0s}\n"
         "   |                          ^^")
 

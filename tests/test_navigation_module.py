@@ -100,9 +100,9 @@ def test_the_path_is_replanned_when_walls_appear_at_most_once_per_interval(run_n
     events = ticks(0, 0.5) + [(0.5, "mouse.click", (300.0, 0.0))] + ticks(0.525, 4.0, wall)
     out, program = run_nav(NAV + "      p: planning\n", events, duration=4.0)
     requests = [t for t, n, v in out if n == "p" and v is True]
-    # the click's request; the first look at the mesh (every update_interval, 1 s, on a
-    # 100 ms clock) sees the wall's squares blocked and replans; later looks see no change
-    assert requests == [0.5, 1.1]
+    # the click's request; the first look at the mesh (every update_interval, 1 s) sees the
+    # wall's squares blocked and replans; later looks see no change
+    assert requests == [0.5, 1.0]
     cost, cells = program.value("path").value
     assert not any(program.value("mesh").blocked(c) for c in cells[1:])
 

@@ -25,6 +25,18 @@ from .schema import FORMS, InputDecl, SpecModel, UseEntry, parse_duration
 
 
 @dataclass
+class PendingDuration:
+    """A duration written as an expression of params (``every: update_interval``): its
+    seconds are worked out once names are resolved (resolve.py), then replace it in
+    ``opts``."""
+
+    node: A.Node
+    field: Duration
+    span: Span
+    text: str
+
+
+@dataclass
 class SignalDef:
     """One entry of ``signals:`` or ``outputs:`` (outputs are lifts)."""
 
@@ -76,6 +88,8 @@ class ModuleDef:
     tokens: int = 0  # how many tokens its expressions have (limits.TOKENS)
 
 
+#: a duration that is not a literal is an expression when it names something (not 100 msec)
+_NAMES_A_PARAM = re.compile(r"^\s*[A-Za-z_(]|[-+*/(]\s*[A-Za-z_]")
 _PLAIN = 10 ** 18  # an Int of fewer digits goes through literal(), a longer one through the parser (its limit)
 #: what the expression grammar reads as one token, near enough to count them
 _TOKEN = re.compile(r'[A-Za-z0-9_.]+|"(?:[^"\\\n]|\\.)*"|\S')
@@ -420,12 +434,22 @@ class Frontend:
         v = value.get(field_name)
         return self.expr(v, at + (field_name,)) if v is not None else None
 
-    def duration(self, value: dict, f: Duration, at: Path) -> float | None:
-        """Seconds for a duration field; None (and an error) when it is not a positive duration in its bounds."""
-        seconds = parse_duration(value[f.name])
+    def duration(self, value: dict, f: Duration, at: Path) -> float | PendingDuration | None:
+        """Seconds for a duration field, or an expression of params to work them out from
+        later; None (and an error) when it is neither, or not a positive duration in its bounds."""
+        written = value[f.name]
+        seconds = parse_duration(written)
+        if seconds is None and isinstance(written, str) and _NAMES_A_PARAM.search(written):
+            try:
+                parse_expr(written)
+            except ParseError:
+                pass
+            else:
+                node = self.expr(written, at + (f.name,))
+                return None if node is None else PendingDuration(node, f, self.doc.span(at + (f.name,)), written)
         if seconds is None or seconds <= 0:
-            self.error(f"'{f.name}' must be a positive duration like 100ms, 3s or 2min, not {short(value[f.name])}",
-                       at + (f.name,))
+            self.error(f"'{f.name}' must be a positive duration like 100ms, 3s or 2min, or a param, "
+                       f"not {short(written)}", at + (f.name,))
             return None
         if not f.least <= seconds <= f.most:
             self.error(f"'{f.name}' must be from {f.least:g} to {f.most:g} seconds, not {short(value[f.name])}",

@@ -13,6 +13,7 @@ spec's own names win over them, and an input declared with a dotted name
 from __future__ import annotations
 
 import itertools
+import math
 from dataclasses import dataclass, field
 
 from ..dsl import ast as A
@@ -20,6 +21,7 @@ from ..robots.constants import CONSTANTS as ROBOT_CONSTANTS
 from ..robots.host import HOST_GROUPS, HOST_INPUTS
 from ..runtime.builtins import BY_NAME, CONSTANTS
 from .diagnostics import Diagnostic, Span, SpecError, did_you_mean
+from .frontend import PendingDuration
 from .link import Linked, NodeInfo, Scope
 from .robot import ROBOT_INPUTS
 
@@ -94,6 +96,63 @@ class Resolver:
             mode = "trigger" if form.triggers_on(role) else "read"
             ctx = _Ctx(f"signal '{info.gid}'", mode, info.gid if form.sees_self(role) else None)
             sig.exprs[role] = self.expr(e, sc, ctx, d)
+        for name, v in list(sig.opts.items()):
+            if isinstance(v, PendingDuration):
+                sig.opts[name] = self.duration(v, sc, d)
+
+    # ---- durations written with params ------------------------------------------
+    def duration(self, pd: PendingDuration, scope: Scope, d: Deps) -> float:
+        """The seconds of a duration written as an expression (``every: update_interval``):
+        numbers, params, ``pi`` and + - * /, worked out now, so the plan holds a number as
+        for ``every: 1s`` (an error, and 1.0, when it is not one or not in its bounds)."""
+        f = pd.field
+        node = self.expr(pd.node, scope, _Ctx("a duration", None), d)
+        seconds = self.seconds(node, set())
+        if seconds is None:
+            return 1.0
+        if not (math.isfinite(seconds) and seconds > 0):
+            self.error(f"'{f.name}' must be a positive duration, not {seconds:g} s ({pd.text})", pd.span,
+                       "a param in a duration counts seconds")
+        elif not f.least <= seconds <= f.most:
+            self.error(f"'{f.name}' must be from {f.least:g} to {f.most:g} seconds, not {seconds:g} ({pd.text})",
+                       pd.span, "a param in a duration counts seconds")
+        return seconds
+
+    def seconds(self, n: A.Node, seen: set) -> float | None:
+        """The value of a resolved duration expression; None (and an error) if it is not
+        one that can be worked out when the spec compiles."""
+        if isinstance(n, A.Lit) and isinstance(n.value, (int, float)) and not isinstance(n.value, bool):
+            return float(n.value)
+        if isinstance(n, A.Name) and n.ref is not None and n.ref[0] == "param":
+            gid = n.ref[1]
+            if gid in seen:
+                self.error(f"param '{gid}' is defined in terms of itself", n)
+                return None
+            return self.seconds(self.linked.params[gid].expr, seen | {gid})
+        if isinstance(n, A.Name) and n.ref == ("const", "pi"):
+            return math.pi
+        if isinstance(n, A.UnOp) and n.op == "-":
+            v = self.seconds(n.operand, seen)
+            return None if v is None else -v
+        if isinstance(n, A.BinOp) and n.op in ("+", "-", "*", "/"):
+            a, b = self.seconds(n.left, seen), self.seconds(n.right, seen)
+            if a is None or b is None:
+                return None
+            if n.op == "/" and b == 0:
+                self.error("division by zero in a duration", n)
+                return None
+            return {"+": a + b, "-": a - b, "*": a * b, "/": a / b if n.op == "/" else 0.0}[n.op]
+        if isinstance(n, A.Name) and n.ref is not None and n.ref[0] == "error":
+            return None  # said already
+        if isinstance(n, A.Name) and n.ref is not None and n.ref[0] == "rconst":
+            what = f"the robot constant '{n.id}' (known only when the robot is)"
+        elif isinstance(n, A.Call):
+            what = f"a call of '{n.fn.id}'" if isinstance(n.fn, A.Name) else "a call"
+        else:
+            what = {A.If: "an if", A.Let: "a let", A.Name: f"'{getattr(n, 'id', '')}'"}.get(type(n), "this expression")
+        self.error(f"a duration is worked out when the spec compiles, from numbers, params and + - * /: "
+                   f"not {what}", n, "give it a param of its own, in seconds")
+        return None
 
     def signal_name(self, name: str, span: Span, scope: Scope) -> str | None:
         """Resolve a name written where a form expects a signal (``fold: position``)."""
@@ -306,6 +365,7 @@ class Resolver:
             if ctx.nodes is None:
                 self.error(f"{ctx.what} cannot read the signal '{n.id}'", n,
                            "params and functions are constants; pass the signal's value as an argument" if ctx.what == "a function"
+                           else "it is worked out when the spec compiles: write seconds, or a param" if ctx.what == "a duration"
                            else "params, inits and functions are computed before any signal exists")
                 n.ref = ("error", n.id)
                 return n

@@ -26,12 +26,7 @@ signals:
     init: mesh_add_points(mesh_make(fineness, robot_radius, mesh_threshold), points_of(saved_map))
     step: mesh_add(mesh, current_obstacles)
     doc: the navigation mesh of every obstacle point (report 3.8.1), the map file's first
-  clock: {every: 100ms}
-  looked:
-    fold: clock
-    init: 0.0
-    step: "if clock - looked >= update_interval then clock else looked"
-  look: {drop_repeats: looked}
+  look: {every: update_interval}
   blocked:
     sample: len(mesh_blocked_cells(mesh))
     on: look

@@ -1,0 +1,107 @@
+"""Durations written with params (`every: update_interval`): worked out when the spec compiles."""
+from __future__ import annotations
+
+
+import pytest
+
+from scarab.compiler import SpecError, compile_file
+from scarab.runtime.clock import VirtualClock
+from scarab.runtime.engine import Engine
+from scarab.runtime.program import Program
+from scarab.runtime.record import ScriptedSource
+
+TICKS = """
+    name: ticks
+    params:
+      period: 0.25
+      half: period / 2
+    signals:
+      tick: {every: half}
+      late: {delay: tick, by: 2 * period}
+      recent: {history: tick, over: period + 0.25}
+    outputs:
+      t: tick
+      l: late
+      n: len(recent)
+"""
+
+
+def opts(plan) -> dict:
+    return {n["name"]: n["opts"] for n in plan.ir["nodes"] if n.get("opts")}
+
+
+def run(plan, duration: float) -> list:
+    program = Program(plan.ir)
+    clock, out = VirtualClock(), []
+    engine = Engine(program, [ScriptedSource([], "test", program.inputs)], clock,
+                    [lambda t, n, v: out.append((round(t, 9), n, v))])
+    program.on_fault = engine.fault
+    engine.run(duration)
+    return out
+
+
+def test_a_duration_of_params_is_a_number_in_the_plan_and_times_the_run(spec_file):
+    plan = compile_file(spec_file(TICKS))
+    assert opts(plan) == {"tick": {"every": 0.125}, "late": {"by": 0.5, "max": 10000},
+                          "recent": {"over": 0.5, "max": 10000}}
+    out = run(plan, 1.0)
+    assert [t for t, n, _ in out if n == "t"] == [0.125 * k for k in range(1, 9)]
+    # expect: each tick comes out of the delay 0.5 s later, and the history holds 0.5 s of
+    # them: 4, and the one held when the window began
+    assert [(t, v) for t, n, v in out if n == "l"] == [(0.125 * k + 0.5, 0.125 * k) for k in range(1, 5)]
+    assert max(v for _, n, v in out if n == "n") == 5
+
+
+def test_params_given_on_the_command_line_or_by_use_set_the_duration(spec_file, tmp_path):
+    path = spec_file(TICKS)
+    assert opts(compile_file(path, {"period": "1.0"}))["tick"] == {"every": 0.5}
+    # expect: an Int param counts seconds too
+    assert opts(compile_file(path, {"half": "2"}))["tick"] == {"every": 2.0}
+    # expect: a module used twice, each use with its own period
+    (tmp_path / "blink.yaml").write_text("name: blink\nparams: {period: 1.0}\nsignals:\n  on: {every: period}\n")
+    user = spec_file("""
+        name: two
+        use:
+          - {module: ./blink.yaml, as: fast, params: {period: 0.1}}
+          - {module: ./blink.yaml, as: slow}
+        outputs: {a: fast.on, b: slow.on}
+    """, "two.yaml")
+    assert opts(compile_file(user)) == {"fast.on": {"every": 0.1}, "slow.on": {"every": 1.0}}
+
+
+@pytest.mark.parametrize("signal, message, column, hint", [
+    ("{every: front}", "a duration cannot read the signal 'front'", 14,
+     "it is worked out when the spec compiles: write seconds, or a param"),
+    ("{every: n * axle}", "a duration is worked out when the spec compiles, from numbers, params and + - * /: "
+     "not the robot constant 'axle' (known only when the robot is)", 18, "give it a param of its own, in seconds"),
+    ('{every: "max(1.0, n)"}', "a duration is worked out when the spec compiles, from numbers, params and + - * /: "
+     "not a call of 'max'", 15, "give it a param of its own, in seconds"),
+    ("{every: n - 3}", "'every' must be a positive duration, not 0 s (n - 3)", 14,
+     "a param in a duration counts seconds"),
+    ("{every: n / (n - 3)}", "division by zero in a duration", 14, None),
+    ("{every: n * 1e-9}", "'every' must be from 1e-06 to 1e+09 seconds, not 3e-09 (n * 1e-9)", 14,
+     "a param in a duration counts seconds"),
+    ('{every: "100 msec"}', "'every' must be a positive duration like 100ms, 3s or 2min, or a param, "
+     "not '100 msec'", 14, None),
+])
+def test_a_duration_that_cannot_be_worked_out_says_where_and_why(spec_error, signal, message, column, hint):
+    got = spec_error(f"""
+        name: bad
+        params: {{n: 3}}
+        signals:
+          front: max(infrared)
+          t: {signal}
+        outputs: {{o: t}}
+    """)
+    first = got.splitlines()
+    assert first[0] == f"spec.yaml:5:{column}: error: {message}"
+    assert (f"  hint: {hint}" in first) == (hint is not None)
+
+
+def test_a_param_given_on_the_command_line_is_checked_where_the_duration_is(spec_file):
+    path = spec_file(TICKS)
+    with pytest.raises(SpecError) as info:
+        compile_file(path, {"period": "-1.0"})
+    text = info.value.render().replace(path, "spec.yaml")
+    assert text.splitlines()[0] == "spec.yaml:6:17: error: 'every' must be a positive duration, not -0.5 s (half)"
+    assert "spec.yaml:7:27: error: 'by' must be a positive duration, not -2 s (2 * period)" in text
