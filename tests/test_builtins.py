@@ -53,11 +53,13 @@ def samples(t: T.Type, small: bool = False) -> list:
     if name == "Fun":
         results = samples(t.args[-1], True)[:2]
         return [(lambda *_, r=r: r) for r in results] + [_boom]
-    if name == "Points":  # the navigation library's opaque values
-        return [points.EMPTY, points.points_of([(0.0, 0.0), (45.0, 15.0), (-30.0, 900.0)])]
+    # the navigation library's opaque values, and the zero a signal of their type holds
+    # when its init failed (the plan's zero of an opaque type: 0)
+    if name == "Points":
+        return [points.EMPTY, points.points_of([(0.0, 0.0), (45.0, 15.0), (-30.0, 900.0)]), 0]
     if name == "Mesh":
         empty = mesh.make(30.0, 35.0, 0)
-        return [empty, empty.add([(15.0, 15.0), (45.0, 15.0), (75.0, 45.0)]), mesh.make(2.5, 0.0, 2)]
+        return [empty, empty.add([(15.0, 15.0), (45.0, 15.0), (75.0, 45.0)]), mesh.make(2.5, 0.0, 2), 0]
     raise TypeError(f"no samples of {T.show(t)}")
 
 
