@@ -105,3 +105,43 @@ def test_a_param_given_on_the_command_line_is_checked_where_the_duration_is(spec
     text = info.value.render().replace(path, "spec.yaml")
     assert text.splitlines()[0] == "spec.yaml:6:17: error: 'every' must be a positive duration, not -0.5 s (half)"
     assert "spec.yaml:7:27: error: 'by' must be a positive duration, not -2 s (2 * period)" in text
+
+
+def test_any_duration_text_compiles_to_a_number_in_bounds_or_is_a_located_error(spec_file):
+    # property: whatever a duration says, the compiler gives a plan whose period is a
+    # positive number in the form's bounds, or a SpecError located in the spec; never a traceback
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    seen = {"compiled": 0, "refused": 0}
+
+    atoms = st.sampled_from(["period", "n", "front", "axle", "pi", "f(1.0)", "0", "2", "0.5", "1e-7", "1e12",
+                             "100ms", "nope"])
+    texts = st.recursive(atoms, lambda inner: st.one_of(
+        st.tuples(inner, st.sampled_from(" + - * / ".split()), inner).map(lambda t: f"{t[0]} {t[1]} {t[2]}"),
+        inner.map(lambda e: f"({e})"), inner.map(lambda e: f"-{e}")), max_leaves=5)
+
+    @settings(max_examples=150, deadline=None, database=None)
+    @given(texts)
+    def check(text):
+        path = spec_file(f"""
+            name: prop
+            params: {{period: 0.25, n: 3}}
+            functions:
+              f: \\x -> x
+            signals:
+              front: max(infrared)
+              tick: {{every: {text!r}}}
+            outputs: {{o: tick}}
+        """)
+        try:
+            plan = compile_file(path)
+        except SpecError as exc:
+            assert all(d.span is not None and d.span.file == path for d in exc.diagnostics), exc.render()
+            seen["refused"] += 1
+            return
+        period = opts(plan)["tick"]["every"]
+        assert isinstance(period, float) and 1e-6 <= period <= 1e9
+        seen["compiled"] += 1
+    check()
+    assert seen["compiled"] >= 10 and seen["refused"] >= 10, seen  # both ways were tried
