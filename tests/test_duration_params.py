@@ -116,7 +116,7 @@ def test_any_duration_text_compiles_to_a_number_in_bounds_or_is_a_located_error(
     seen = {"compiled": 0, "refused": 0}
 
     atoms = st.sampled_from(["period", "n", "front", "axle", "pi", "f(1.0)", "0", "2", "0.5", "1e-7", "1e12",
-                             "100ms", "nope"])
+                             "100ms", "nope", "1" + "0" * 400])
     texts = st.recursive(atoms, lambda inner: st.one_of(
         st.tuples(inner, st.sampled_from(" + - * / ".split()), inner).map(lambda t: f"{t[0]} {t[1]} {t[2]}"),
         inner.map(lambda e: f"({e})"), inner.map(lambda e: f"-{e}")), max_leaves=5)

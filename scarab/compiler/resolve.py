@@ -110,11 +110,12 @@ class Resolver:
         seconds = self.seconds(node, set())
         if seconds is None:
             return 1.0
-        if not (math.isfinite(seconds) and seconds > 0):
-            self.error(f"'{f.name}' must be a positive duration, not {seconds:g} s ({pd.text})", pd.span,
+        text = pd.text if len(pd.text) <= 40 else pd.text[:37] + "..."
+        if not seconds > 0:  # (NaN too)
+            self.error(f"'{f.name}' must be a positive duration, not {seconds:g} s ({text})", pd.span,
                        "a param in a duration counts seconds")
         elif not f.least <= seconds <= f.most:
-            self.error(f"'{f.name}' must be from {f.least:g} to {f.most:g} seconds, not {seconds:g} ({pd.text})",
+            self.error(f"'{f.name}' must be from {f.least:g} to {f.most:g} seconds, not {seconds:g} ({text})",
                        pd.span, "a param in a duration counts seconds")
         return seconds
 
@@ -122,7 +123,7 @@ class Resolver:
         """The value of a resolved duration expression; None (and an error) if it is not
         one that can be worked out when the spec compiles."""
         if isinstance(n, A.Lit) and isinstance(n.value, (int, float)) and not isinstance(n.value, bool):
-            return float(n.value)
+            return float(n.value) if abs(n.value) < 1e300 else math.inf  # past any bound: too long
         if isinstance(n, A.Name) and n.ref is not None and n.ref[0] == "param":
             gid = n.ref[1]
             if gid in seen:
@@ -138,10 +139,16 @@ class Resolver:
             a, b = self.seconds(n.left, seen), self.seconds(n.right, seen)
             if a is None or b is None:
                 return None
-            if n.op == "/" and b == 0:
+            if n.op == "+":
+                return a + b
+            if n.op == "-":
+                return a - b
+            if n.op == "*":
+                return a * b
+            if b == 0:
                 self.error("division by zero in a duration", n)
                 return None
-            return {"+": a + b, "-": a - b, "*": a * b, "/": a / b if n.op == "/" else 0.0}[n.op]
+            return a / b
         if isinstance(n, A.Name) and n.ref is not None and n.ref[0] == "error":
             return None  # said already
         if isinstance(n, A.Name) and n.ref is not None and n.ref[0] == "rconst":
