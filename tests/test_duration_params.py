@@ -103,8 +103,26 @@ def test_a_param_given_on_the_command_line_is_checked_where_the_duration_is(spec
     with pytest.raises(SpecError) as info:
         compile_file(path, {"period": "-1.0"})
     text = info.value.render().replace(path, "spec.yaml")
-    assert text.splitlines()[0] == "spec.yaml:6:17: error: 'every' must be a positive duration, not -0.5 s (half)"
+    assert text.splitlines()[:6] == [
+        "spec.yaml:6:17: error: 'every' must be a positive duration, not -0.5 s (half)",
+        " 6 |   tick: {every: half}",
+        "   |                 ^^^^",
+        "  note: period = -1, from --param period",  # expect: where each value came from
+        "  note: half = -0.5, as written at spec.yaml:4:9",
+        "  hint: a param in a duration counts seconds"]
     assert "spec.yaml:7:27: error: 'by' must be a positive duration, not -2 s (2 * period)" in text
+
+
+def test_a_param_given_by_use_is_named_where_it_was_given(spec_file, spec_error, tmp_path):
+    (tmp_path / "blink.yaml").write_text("name: blink\nparams: {period: 1.0}\nsignals:\n  on: {every: period}\n")
+    got = spec_error("""
+        name: two
+        use:
+          - {module: ./blink.yaml, as: fast, params: {period: 0.0}}
+        outputs: {a: fast.on}
+    """).replace(str(tmp_path) + "/", "")
+    assert got.splitlines()[0] == "blink.yaml:4:15: error: 'every' must be a positive duration, not 0 s (period)"
+    assert "  note: fast.period = 0, given at spec.yaml:3:55" in got.splitlines()
 
 
 def test_any_duration_text_compiles_to_a_number_in_bounds_or_is_a_located_error(spec_file):

@@ -107,21 +107,35 @@ class Resolver:
         for ``every: 1s`` (an error, and 1.0, when it is not one or not in its bounds)."""
         f = pd.field
         node = self.expr(pd.node, scope, _Ctx("a duration", None), d)
-        seconds = self.seconds(node, set())
+        used: dict[str, float] = {}
+        seconds = self.seconds(node, set(), used)
         if seconds is None:
             return 1.0
         text = pd.text if len(pd.text) <= 40 else pd.text[:37] + "..."
         if not seconds > 0:  # (NaN too)
-            self.error(f"'{f.name}' must be a positive duration, not {seconds:g} s ({text})", pd.span,
-                       "a param in a duration counts seconds")
+            message = f"'{f.name}' must be a positive duration, not {seconds:g} s ({text})"
         elif not f.least <= seconds <= f.most:
-            self.error(f"'{f.name}' must be from {f.least:g} to {f.most:g} seconds, not {seconds:g} ({text})",
-                       pd.span, "a param in a duration counts seconds")
+            message = f"'{f.name}' must be from {f.least:g} to {f.most:g} seconds, not {seconds:g} ({text})"
+        else:
+            return seconds
+        self.errors.append(Diagnostic("error", message, pd.span, "a param in a duration counts seconds",
+                                      notes=[self.param_origin(gid, v) for gid, v in used.items()]))
         return seconds
 
-    def seconds(self, n: A.Node, seen: set) -> float | None:
+    def param_origin(self, gid: str, value: float) -> str:
+        """Where the value of param ``gid`` in a duration came from, for a note."""
+        e = self.linked.params[gid].expr
+        if e.file.startswith("<--param"):
+            where = f"from {e.file[1:-1]}"
+        elif self.linked.params[gid].overridden:
+            where = f"given at {e.file}:{e.line}:{e.col}"
+        else:
+            where = f"as written at {e.file}:{e.line}:{e.col}"
+        return f"{gid} = {value:g}, {where}"
+
+    def seconds(self, n: A.Node, seen: set, used: dict) -> float | None:
         """The value of a resolved duration expression; None (and an error) if it is not
-        one that can be worked out when the spec compiles."""
+        one that can be worked out when the spec compiles.  ``used`` gets each param's value."""
         if isinstance(n, A.Lit) and isinstance(n.value, (int, float)) and not isinstance(n.value, bool):
             return float(n.value) if abs(n.value) < 1e300 else math.inf  # past any bound: too long
         if isinstance(n, A.Name) and n.ref is not None and n.ref[0] == "param":
@@ -129,14 +143,17 @@ class Resolver:
             if gid in seen:
                 self.error(f"param '{gid}' is defined in terms of itself", n)
                 return None
-            return self.seconds(self.linked.params[gid].expr, seen | {gid})
+            v = self.seconds(self.linked.params[gid].expr, seen | {gid}, used)
+            if v is not None:
+                used[gid] = v
+            return v
         if isinstance(n, A.Name) and n.ref == ("const", "pi"):
             return math.pi
         if isinstance(n, A.UnOp) and n.op == "-":
-            v = self.seconds(n.operand, seen)
+            v = self.seconds(n.operand, seen, used)
             return None if v is None else -v
         if isinstance(n, A.BinOp) and n.op in ("+", "-", "*", "/"):
-            a, b = self.seconds(n.left, seen), self.seconds(n.right, seen)
+            a, b = self.seconds(n.left, seen, used), self.seconds(n.right, seen, used)
             if a is None or b is None:
                 return None
             if n.op == "+":
