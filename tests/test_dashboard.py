@@ -156,6 +156,20 @@ def test_bad_bytes_get_400_and_do_not_stop_the_run(spec_file):
         assert run.wait_outputs(lambda o: o) == [("click", (1.0, 2.0))]
 
 
+
+def test_a_request_whose_body_comes_in_a_later_read_is_answered(spec_file):
+    # under load a POST's head and body arrive in two reads: the request was forgotten between
+    # them, and answering its end raised AttributeError in the engine's thread, ending the run
+    with Run(spec_file(KEYS_SPEC)) as run:
+        with socket.create_connection(("127.0.0.1", run.port), timeout=5) as s:
+            s.sendall(b"POST / HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Length: 4\r\n\r\nab")
+            time.sleep(0.3)  # the dashboard reads the head and half the body
+            s.sendall(b"cd")
+            assert s.recv(200).startswith(b"HTTP/1.1 405 Method Not Allowed\r\n")
+        page = WsClient(run.port)  # and the run goes on
+        page.send({"t": "click", "x": 1, "y": 2})
+        assert run.wait_outputs(lambda o: o) == [("click", (1.0, 2.0))]
+
 GROWING = """
 name: growing-map
 signals:

@@ -62,6 +62,7 @@ class Conn:
     message: list[str] = field(default_factory=list)  # fragments of the message being received
     size: int = 0
     closing: bool = False  # close once ``out`` is sent
+    request: h11.Request | None = None  # the request being read (its body may come in later reads)
 
 
 class Server:
@@ -211,14 +212,14 @@ class Server:
     def _http_data(self, c: Conn, data: bytes) -> None:
         try:
             c.http.receive_data(data)
-            request = None
             while c.ws is None and not c.closing:
                 event = c.http.next_event()
                 if event is h11.NEED_DATA:
                     return
                 if isinstance(event, h11.Request):
-                    request = event
-                elif isinstance(event, h11.EndOfMessage):  # answered at once, so one at a time
+                    c.request = event
+                elif isinstance(event, h11.EndOfMessage) and c.request is not None:  # answered at once
+                    request, c.request = c.request, None
                     self._answer(c, request)
                     if c.ws is None and not c.closing:
                         if c.http.our_state is h11.MUST_CLOSE:
