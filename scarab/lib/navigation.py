@@ -15,11 +15,11 @@ from typing import Any, Callable
 
 from . import planner, points, search
 from . import mesh as mesh_
-from .errors import NavigationError
 
 PATH = "Maybe (Float, List (Int, Int))"
-#: the opaque types of these signatures
-OPAQUE = ("Mesh", "Points")
+#: the opaque types of these signatures, and the class of their values
+CLASSES = {"Mesh": mesh_.Mesh, "Points": points.Points}
+OPAQUE = tuple(CLASSES)
 
 # (name, type, function, its result is a Maybe, it can fail)
 FUNCTIONS: tuple[tuple[str, str, Callable, bool, bool], ...] = (
@@ -51,39 +51,6 @@ FUNCTIONS: tuple[tuple[str, str, Callable, bool, bool], ...] = (
 )
 
 
-#: the class of each opaque type's values
-CLASSES = {"Mesh": mesh_.Mesh, "Points": points.Points}
-
-
-def _opaque_args(text: str) -> tuple[tuple[int, str], ...]:
-    """The (position, type) of each argument of signature ``text`` that is opaque."""
-    parts, depth, at = [], 0, 0
-    for k, ch in enumerate(text):
-        depth += 1 if ch == "(" else -1 if ch == ")" else 0
-        if depth == 0 and text.startswith("->", k):
-            parts.append(text[at:k].strip())
-            at = k + 2
-    return tuple((i, a) for i, a in enumerate(parts) if a in CLASSES)  # (the result is not an argument)
-
-
-def _checked_opaque(name: str, fn: Callable, opaque: tuple[tuple[int, str], ...]) -> Callable:
-    """``fn``, refusing in words an argument that is not a value of its opaque type: the
-    zero a signal of that type holds when its init failed (``mesh_make(0.0, ...)``)."""
-    def call(*args):
-        for i, kind in opaque:
-            if not isinstance(args[i], CLASSES[kind]):
-                raise NavigationError(f"{name}: argument {i + 1} is not a {kind}: the signal that should hold "
-                                      f"one has none (did its init fail?)")
-        return fn(*args)
-    call.__name__ = getattr(fn, "__name__", "call")
-    return call
-
-
-# a function with an opaque argument fails on a value that is not one (builtins() checks)
-FUNCTIONS = tuple((name, text, fn, is_maybe, fails or bool(_opaque_args(text)))
-                  for name, text, fn, is_maybe, fails in FUNCTIONS)
-
-
 def builtins(just: Callable[[Any], Any]) -> dict[str, Callable]:
     """Name -> callable for the runtime's table, Maybe results made ``just(value)``/None."""
     def maybe(fn: Callable) -> Callable:
@@ -92,9 +59,4 @@ def builtins(just: Callable[[Any], Any]) -> dict[str, Callable]:
             return None if r is None else just(r)
         call.__name__ = getattr(fn, "__name__", "call")
         return call
-    out = {}
-    for name, text, fn, is_maybe, _ in FUNCTIONS:
-        opaque = _opaque_args(text)
-        fn = _checked_opaque(name, fn, opaque) if opaque else fn
-        out[name] = maybe(fn) if is_maybe else fn
-    return out
+    return {name: (maybe(fn) if is_maybe else fn) for name, _, fn, is_maybe, _ in FUNCTIONS}

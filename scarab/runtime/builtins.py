@@ -257,13 +257,34 @@ def _in_words(fn: Callable[..., Any]) -> Callable[..., Any]:
     return checked
 
 
+def _opaque_checked(name: str, fn: Callable[..., Any], at: list[tuple[int, str]]) -> Callable[..., Any]:
+    """``fn``, refusing in words an argument at ``at`` (position, opaque type) that is not a
+    value of that type: the zero a signal of the type holds when its init failed."""
+    classes = navigation.CLASSES
+
+    def checked(*args):
+        for i, kind in at:
+            if not isinstance(args[i], classes[kind]):
+                raise EvalError(f"{name}: argument {i + 1} is not a {kind}: the signal that should hold "
+                                f"one has none (did its init fail?)")
+        return fn(*args)
+    checked.__name__ = getattr(fn, "__name__", "checked")
+    return checked
+
+
 def _library() -> tuple[Builtin, ...]:
-    """The navigation library's functions (``scarab.lib.navigation.FUNCTIONS``) as entries."""
+    """The navigation library's functions (``scarab.lib.navigation.FUNCTIONS``) as entries.
+    One with an opaque argument (``Mesh``, ``Points``) also fails on a value that is not one."""
     opaque = frozenset(navigation.OPAQUE)
     run = navigation.builtins(Just)
-    return tuple(Builtin(name, _in_words(run[name]) if fails else run[name], name, T.signature(text, opaque),
-                         LIBRARY_FAILS if fails else None)
-                 for name, text, _, _, fails in navigation.FUNCTIONS)
+    out = []
+    for name, text, _, _, fails in navigation.FUNCTIONS:
+        sig = T.signature(text, opaque)
+        at = [(i, a.name) for i, a in enumerate(sig.args[:-1]) if isinstance(a, T.TCon) and a.name in opaque]
+        fn = _in_words(run[name]) if fails else run[name]
+        out.append(Builtin(name, _opaque_checked(name, fn, at) if at else fn, name, sig,
+                           LIBRARY_FAILS if fails or at else None))
+    return tuple(out)
 
 
 TABLE += _library()
