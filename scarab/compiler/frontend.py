@@ -452,7 +452,7 @@ class Frontend:
                        f"not {short(written)}", at + (f.name,))
             return None
         if not f.least <= seconds <= f.most:
-            self.error(f"'{f.name}' must be from {f.least:g} to {f.most:g} seconds, not {short(value[f.name])}",
+            self.error(f"'{f.name}' must be from {f.least:g} to {f.most:g} seconds, not {short(written)}",
                        at + (f.name,))
             return None
         return seconds

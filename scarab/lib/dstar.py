@@ -405,7 +405,7 @@ def fresh(plan: Plan) -> None:
             else:
                 enter, ku = gu, top
             o = kind[u]
-            best = 0  # (the two loops differ only in how k is found: a test inside one loop costs more)
+            best = 0  # (the start is a branch of its own: a test inside the hot loop costs more)
             if o != START:  # keys by the table of u's kind
                 for off, base, code, dk in by_kind[o][bp[u]]:
                     p = u + off
